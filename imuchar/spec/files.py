@@ -1,0 +1,141 @@
+"""Spec files: ``imuchar.spec/1`` documents, and reading ``imuchar.allan/1`` results as specs.
+
+``imuchar.spec/1``::
+
+    {"schema": "imuchar.spec/1", "rate_hz": 200.0, "source": "...",
+     "gyro": {"Q": ..., "N": ..., "B": ..., "K": ..., "R": ..., "bias": ...},
+     "accel": {...}, "upper_bounds": {"gyro": ["K"], "accel": []}, "notes": [...]}
+
+SI units, ``null`` for unknown; the terms mean what they mean in ``imuchar allan --json``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from imuchar.errors import InputError
+from imuchar.records import SENSORS, Sensor
+from imuchar.spec.model import SPEC_TERMS, ImuSpec, SensorSpec
+
+SCHEMA = "imuchar.spec/1"
+ALLAN_SCHEMA = "imuchar.allan/1"
+
+
+def _num(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
+
+
+def spec_to_json(spec: ImuSpec) -> dict[str, Any]:
+    """The ``imuchar.spec/1`` document of a spec."""
+    doc: dict[str, Any] = {"schema": SCHEMA, "rate_hz": spec.rate_hz, "source": spec.source}
+    for sensor in SENSORS:
+        s = spec.sensor(sensor)
+        doc[sensor] = {term: _num(s.value(term)) for term in SPEC_TERMS}
+    doc["upper_bounds"] = {s: sorted(spec.sensor(s).upper_bounds) for s in SENSORS}
+    doc["notes"] = list(spec.notes)
+    return doc
+
+
+def spec_to_json_text(spec: ImuSpec) -> str:
+    """:func:`spec_to_json` as text."""
+    return json.dumps(spec_to_json(spec), indent=1, allow_nan=False) + "\n"
+
+
+def _value(path: str, where: str, value: Any) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise InputError(f"{path}: {where} is {value!r}, not a number; rewrite it or remove it")
+    return float(value)
+
+
+def _from_spec(path: str, doc: dict[str, Any]) -> ImuSpec:
+    sensors: dict[Sensor, SensorSpec] = {}
+    bounds = doc.get("upper_bounds") or {}
+    for sensor in SENSORS:
+        part = doc.get(sensor) or {}
+        if not isinstance(part, dict):
+            raise InputError(f"{path}: '{sensor}' must be an object of terms")
+        unknown = set(part) - set(SPEC_TERMS)
+        if unknown:
+            raise InputError(
+                f"{path}: unknown {sensor} term(s) {', '.join(sorted(unknown))}; "
+                f"the terms are {', '.join(SPEC_TERMS)}"
+            )
+        terms = {t: _value(path, f"{sensor}.{t}", part.get(t)) for t in SPEC_TERMS}
+        sensors[sensor] = SensorSpec(
+            sensor, upper_bounds=frozenset(bounds.get(sensor, ())), **terms
+        )
+    rate = _value(path, "rate_hz", doc.get("rate_hz"))
+    return ImuSpec(
+        gyro=sensors["gyro"], accel=sensors["accel"], rate_hz=rate, source=path,
+        notes=tuple(str(n) for n in doc.get("notes", ())),
+    )  # fmt: skip
+
+
+def _from_allan(path: str, doc: dict[str, Any]) -> ImuSpec:
+    """Each sensor's worst resolved axis per term; the largest bound where no axis resolves it."""
+    channels = doc.get("channels") or []
+    sensors: dict[Sensor, SensorSpec] = {}
+    notes: list[str] = []
+    for sensor in SENSORS:
+        mine = [c for c in channels if c.get("sensor") == sensor]
+        terms: dict[str, float | None] = {}
+        bounded: set[str] = set()
+        for term in ("Q", "N", "B", "K", "R"):
+            fitted = [v for c in mine if (v := c.get("terms", {}).get(term)) is not None]
+            if fitted:
+                terms[term] = max(fitted)
+                continue
+            limits = [
+                b for c in mine
+                if (b := c.get("not_resolved", {}).get(term, {}).get("upper_bound")) is not None
+            ]  # fmt: skip
+            terms[term] = max(limits) if limits else None
+            if limits:
+                bounded.add(term)
+        sensors[sensor] = SensorSpec(sensor, upper_bounds=frozenset(bounded), **terms)
+        if bounded:
+            notes.append(f"{sensor} {', '.join(sorted(bounded))}: upper bounds (not resolved)")
+    rate = (doc.get("source") or {}).get("rate_hz")
+    return ImuSpec(
+        gyro=sensors["gyro"], accel=sensors["accel"],
+        rate_hz=_value(path, "source.rate_hz", rate), source=path,
+        notes=("worst axis of each sensor, from imuchar allan", *notes),
+    )  # fmt: skip
+
+
+def load_spec(path: str | Path) -> ImuSpec:
+    """A spec from a JSON file of ``imuchar spec --json`` or ``imuchar allan --json``.
+
+    Raises
+    ------
+    InputError
+        If the file is missing, is not JSON, or has another schema.
+    """
+    name = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{name}: no such file; give the JSON of imuchar spec or allan") from None
+    except OSError as exc:
+        raise InputError(f"{name}: cannot read it ({exc.strerror})") from exc
+    try:
+        doc = json.loads(text)
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(
+            f"{name}: not JSON ({exc}); give the file that imuchar spec --json or "
+            "imuchar allan --json wrote"
+        ) from exc
+    schema = doc.get("schema") if isinstance(doc, dict) else None
+    if schema == SCHEMA:
+        return _from_spec(name, doc)
+    if schema == ALLAN_SCHEMA:
+        return _from_allan(name, doc)
+    raise InputError(
+        f"{name}: schema {schema!r} is neither {SCHEMA} nor {ALLAN_SCHEMA}; give the file that "
+        "imuchar spec --json or imuchar allan --json wrote"
+    )
