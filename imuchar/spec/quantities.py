@@ -138,7 +138,8 @@ def _quantity(text: str) -> pint.Quantity[Any]:
 
 def _powers(q: pint.Quantity[Any]) -> tuple[int, float, float]:
     """(angle, length, time) powers of a quantity's unit."""
-    angle = float(dict(q.to_base_units().unit_items()).get("radian", 0.0))
+    items: dict[str, Any] = dict(q.to_base_units().unit_items())
+    angle = float(items.get("radian", 0.0))
     dims: dict[str, Any] = dict(q.dimensionality)
     return round(angle), float(dims.get("[length]", 0)), float(dims.get("[time]", 0))
 
