@@ -2,15 +2,23 @@
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 
 from imuchar.allan.deviation import AllanDeviation, allan_deviation
 from imuchar.allan.estimators import Estimator
 from imuchar.allan.taus import TauSpec
+from imuchar.errors import InputError
 from imuchar.fit import FITTABLE, Method, NoiseFit, fit_noise
 from imuchar.records import SENSORS, ImuLog, Sensor, SensorSeries
+
+#: What to do with gaps in the time stamps: pool the contiguous segments, use the longest
+#: segment alone, or join the samples as if there were no gap.
+GapPolicy = Literal["segments", "longest", "join"]
+GAP_POLICIES: tuple[GapPolicy, ...] = ("segments", "longest", "join")
 
 
 @dataclass(frozen=True)
@@ -53,6 +61,8 @@ class LogAnalysis:
     method : {"lsq", "slopes"}
     warnings : tuple of str
         The reader's warnings and the analysis's own (terms not resolved, dropped taus).
+    gaps : {"segments", "longest", "join"}
+        How gaps in the time stamps were handled (:data:`GapPolicy`).
     """
 
     log: ImuLog
@@ -60,6 +70,7 @@ class LogAnalysis:
     estimator: Estimator
     method: Method
     warnings: tuple[str, ...]
+    gaps: GapPolicy = "segments"
 
     def sensor_channels(self, sensor: Sensor) -> tuple[ChannelAnalysis, ...]:
         """The channels of one sensor."""
@@ -75,16 +86,28 @@ def analyse_channel(
     taus: TauSpec,
     method: Method,
     confidence: float,
+    gaps: GapPolicy = "segments",
 ) -> ChannelAnalysis:
-    """Curve and terms of one column of ``series``."""
+    """Curve and terms of one column of ``series`` (gaps handled as ``gaps`` says)."""
     y = series.data[:, axis]
     rate = series.timing.rate_hz
-    curve = allan_deviation(y, rate, taus=taus, estimator=estimator, confidence=confidence)
+    starts = [g.index for g in series.timing.gaps]
+    segments: list[int] | None = None
+    if starts and gaps == "segments":
+        segments = starts
+    elif starts and gaps == "longest":
+        edges = [0, *starts, y.size]
+        a, b = max(itertools.pairwise(edges), key=lambda e: e[1] - e[0])
+        y = y[a:b]
+    curve = allan_deviation(
+        y, rate, taus=taus, estimator=estimator, confidence=confidence, segments=segments
+    )
     fitted_curve: AllanDeviation = curve
     if estimator not in FITTABLE:
         fitted_curve = allan_deviation(
-            y, rate, taus=taus, estimator="overlapping", confidence=confidence
-        )
+            y, rate, taus=taus, estimator="overlapping", confidence=confidence,
+            segments=segments,
+        )  # fmt: skip
     fit = fit_noise(fitted_curve, method=method)
     return ChannelAnalysis(name, series.sensor, series.unit, float(np.mean(y)), curve, fit)
 
@@ -96,6 +119,7 @@ def analyse_log(
     taus: TauSpec = "octave",
     method: Method = "lsq",
     confidence: float = 0.683,
+    gaps: GapPolicy = "segments",
 ) -> LogAnalysis:
     """Allan curve and IEEE 952 terms of every axis of every sensor in ``log``.
 
@@ -107,16 +131,22 @@ def analyse_log(
         As for :func:`imuchar.allan_deviation`.
     method : {"lsq", "slopes"}
         As for :func:`imuchar.fit_noise`.
+    gaps : {"segments", "longest", "join"}
+        Gaps in the time stamps: pool the contiguous segments (see the ``segments`` of
+        :func:`imuchar.allan_deviation`), use the longest segment alone, or join the samples
+        as if contiguous (biased when the gaps are long).
 
     Returns
     -------
     LogAnalysis
     """
+    if gaps not in GAP_POLICIES:
+        raise InputError(f"unknown gap handling {gaps!r}; use one of {', '.join(GAP_POLICIES)}")
     warnings = list(log.warnings)
     channels = [
         analyse_channel(
             name, series, axis, estimator=estimator, taus=taus, method=method,
-            confidence=confidence,
+            confidence=confidence, gaps=gaps,
         )
         for series in log.sensors
         for axis, name in enumerate(series.channel_names)
@@ -127,11 +157,28 @@ def analyse_log(
                 f"{ch.name} is constant ({ch.mean:.6g} {ch.unit} throughout): a stuck or "
                 "disconnected sensor? its terms are not resolved"
             )
-    if any(s.timing.gaps for s in log.sensors):
-        warnings.append(
-            "the Allan deviation joins the samples across the gaps as if contiguous; the "
-            "terms are biased if the gaps are long"
-        )
+    gapped = [s for s in log.sensors if s.timing.gaps]
+    for s in gapped:
+        n = len(s.timing.gaps)
+        if gaps == "segments":
+            warnings.append(
+                f"{s.sensor}: the curves pool the {n + 1} contiguous segments between the "
+                f"{_plural(n, 'gap')} (each tau from the segments long enough for it); "
+                "--gaps longest uses the longest segment alone"
+            )
+        elif gaps == "longest":
+            edges = [0, *(g.index for g in s.timing.gaps), s.timing.n_samples]
+            most = max(b - a for a, b in itertools.pairwise(edges))
+            warnings.append(
+                f"{s.sensor}: the curves use the longest of the {n + 1} contiguous segments "
+                f"alone ({most} of {s.timing.n_samples} samples)"
+            )
+        else:
+            warnings.append(
+                f"{s.sensor}: the curves join the samples across the {_plural(n, 'gap')} as "
+                "if contiguous, which biases the terms when the gaps are long; --gaps "
+                "segments pools the contiguous segments instead"
+            )
     dropped = channels[0].curve.dropped_tau_s if channels else np.empty(0)
     if dropped.size:
         shown = ", ".join(f"{t:g}" for t in dropped[:8])
@@ -145,4 +192,8 @@ def analyse_log(
                 if "constant" in (reason or ""):
                     continue  # said above
                 warnings.append(f"{term} not resolved on {', '.join(missing)}: {reason}")
-    return LogAnalysis(log, tuple(channels), estimator, method, tuple(warnings))
+    return LogAnalysis(log, tuple(channels), estimator, method, tuple(warnings), gaps)
+
+
+def _plural(n: int, word: str) -> str:
+    return f"{n} {word}" if n == 1 else f"{n} {word}s"

@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
+import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from imuchar.allan import confidence as ci
-from imuchar.allan.estimators import ESTIMATORS, Estimator, n_terms, phase_from_rate, variances
+from imuchar.allan.estimators import (
+    ESTIMATORS,
+    Estimator,
+    max_factor,
+    n_terms,
+    phase_from_rate,
+    variances,
+)
 from imuchar.allan.taus import TauSpec, tau_grid
 from imuchar.errors import InputError, RecordTooShortError
 
@@ -48,6 +57,8 @@ class AllanDeviation:
         walk), -1 flicker FM (bias instability), -2 random walk FM (rate random walk).
     dropped_tau_s : ndarray
         Requested taus that the record could not support, s.
+    n_segments : int
+        Number of contiguous segments pooled (1 for a record without gaps).
     """
 
     estimator: Estimator
@@ -63,6 +74,7 @@ class AllanDeviation:
     n_terms: npt.NDArray[np.int64]
     alpha: npt.NDArray[np.int64]
     dropped_tau_s: FloatArray
+    n_segments: int = 1
 
     @property
     def variance(self) -> FloatArray:
@@ -82,6 +94,7 @@ def allan_deviation(
     taus: TauSpec = "octave",
     estimator: Estimator = "overlapping",
     confidence: float = 0.683,
+    segments: Sequence[int] | None = None,
 ) -> AllanDeviation:
     """Allan deviation (or one of its SP 1065 relatives) of rate samples.
 
@@ -100,6 +113,13 @@ def allan_deviation(
         Allan, modified Allan, Hadamard, overlapping Hadamard, total.
     confidence : float
         Two-sided level of the chi-squared confidence interval, 0 < confidence < 1.
+    segments : sequence of int, optional
+        Indices where a new contiguous segment starts (the sample after each gap, as in
+        :attr:`imuchar.records.Gap.index`).  Each segment gets its own phase, and each tau
+        pools the squared differences of every segment long enough for it: the variance is
+        their sum over the total count of terms, the EDF the sum of the segments' EDFs
+        (independent segments), and alpha is identified on the longest segment.  The grid
+        is the one the longest segment supports.  Without it the record is one segment.
 
     Returns
     -------
@@ -137,13 +157,32 @@ def allan_deviation(
         )
     if y.size < 3:
         raise RecordTooShortError(f"{y.size} samples are too few for an Allan deviation")
-    grid = tau_grid(taus, rate_hz, y.size, estimator)
     tau0 = 1.0 / float(rate_hz)
-    x = phase_from_rate(y, tau0)
-    var = variances(estimator, x, grid.m, tau0)
-    terms = np.array([n_terms(estimator, int(m), y.size) for m in grid.m], dtype=np.int64)
-    alpha = ci.identify_noise_per_tau(y, grid.m, estimator, phase=x)
-    edf = ci.edf(estimator, alpha, grid.m, y.size)
+    parts = _segments(y, segments)
+    longest = max(parts, key=lambda p: p.size)
+    if longest.size < 3:
+        raise RecordTooShortError(
+            f"the longest contiguous segment has {longest.size} samples, too few for an "
+            "Allan deviation"
+        )
+    grid = tau_grid(taus, rate_hz, longest.size, estimator)
+    weighted = np.zeros(grid.m.size)
+    terms = np.zeros(grid.m.size, dtype=np.int64)
+    edf = np.zeros(grid.m.size)
+    alpha = np.zeros(grid.m.size, dtype=np.int64)
+    for part in sorted(parts, key=lambda p: -p.size):  # the longest first: it sets alpha
+        counts = np.array([n_terms(estimator, int(m), part.size) for m in grid.m], np.int64)
+        usable = (counts > 0) & (grid.m <= max_factor(estimator, part.size))
+        if not usable.any():
+            continue
+        x = phase_from_rate(part, tau0)
+        if part is longest:
+            alpha = ci.identify_noise_per_tau(part, grid.m, estimator, phase=x)
+        m = grid.m[usable]
+        weighted[usable] += variances(estimator, x, m, tau0) * counts[usable]
+        terms[usable] += counts[usable]
+        edf[usable] += ci.edf(estimator, alpha[usable], m, part.size)
+    var = weighted / terms
     interval = ci.confidence_interval(var, edf, confidence)
     return AllanDeviation(
         estimator=estimator,
@@ -159,7 +198,17 @@ def allan_deviation(
         n_terms=terms,
         alpha=np.asarray(alpha, dtype=np.int64),
         dropped_tau_s=grid.dropped_tau_s,
+        n_segments=len(parts),
     )
+
+
+def _segments(y: FloatArray, starts: Sequence[int] | None) -> list[FloatArray]:
+    """``y`` cut at ``starts`` (sorted, deduplicated, ends ignored), as views."""
+    if not starts:
+        return [y]
+    cuts = sorted({int(i) for i in starts if 0 < int(i) < y.size})
+    edges = [0, *cuts, y.size]
+    return [y[a:b] for a, b in itertools.pairwise(edges)]
 
 
 __all__ = ["AllanDeviation", "RecordTooShortError", "allan_deviation"]

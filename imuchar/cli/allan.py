@@ -84,6 +84,14 @@ def _check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> 
     help="Two-sided level of the confidence intervals.",
 )
 @click.option(
+    "--gaps",
+    type=click.Choice(["segments", "longest", "join"]),
+    default="segments",
+    show_default=True,
+    help="Gaps in the time stamps: pool the contiguous segments, use the longest alone, or "
+    "join the samples as if contiguous.",
+)
+@click.option(
     "--json", "json_path", metavar="PATH", help="Write the curves and terms as JSON (SI)."
 )
 @click.option("--csv", "csv_path", metavar="PATH", help="Write the curves as CSV.")
@@ -96,6 +104,7 @@ def allan(
     taus_text: str,
     method: str,
     confidence: float,
+    gaps: str,
     json_path: str | None,
     csv_path: str | None,
     plot_path: str | None,
@@ -107,9 +116,16 @@ def allan(
 
     Prints a table per channel (datasheet units beside SI); warnings go to stderr.
     """
+    from imuchar.io import read_log
+
+    taus = parse_taus(taus_text)
+    for path in (json_path, csv_path, kalibr_path):
+        _check_output(path)
+    _check_output(plot_path, PLOT_FORMATS)
+    data = read_log(log, **reader_kwargs(reader))
+
     from imuchar.analysis import analyse_log
     from imuchar.atomic import atomic_output
-    from imuchar.io import read_log
     from imuchar.report import (
         curves_csv,
         format_table,
@@ -118,12 +134,6 @@ def allan(
         to_json_text,
     )
 
-    taus = parse_taus(taus_text)
-    for path in (json_path, csv_path, kalibr_path):
-        _check_output(path)
-    _check_output(plot_path, PLOT_FORMATS)
-
-    data = read_log(log, **reader_kwargs(reader))
     if kalibr_path:
         missing = [s for s in ("gyro", "accel") if getattr(data, s) is None]
         if missing:
@@ -137,6 +147,7 @@ def allan(
         taus=taus,
         method=method,  # type: ignore[arg-type]
         confidence=confidence,
+        gaps=gaps,  # type: ignore[arg-type]
     )
     texts: dict[str, str] = {}
     if kalibr_path:

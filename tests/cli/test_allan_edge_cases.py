@@ -128,3 +128,32 @@ def test_the_table_prints_datasheet_units(tmp_path: Path) -> None:
     assert len(arw) == 3 and len(vrw) == 3
     assert all(abs(v / 0.3 - 1) < 0.03 for v in arw), arw
     assert all(abs(v / 0.05 - 1) < 0.03 for v in vrw), vrw
+
+
+@pytest.mark.parametrize("policy", ["segments", "longest", "join"])
+def test_a_gapped_log_is_handled_as_asked_and_says_how(tmp_path: Path, policy: str) -> None:
+    rng = np.random.default_rng(4)
+    n = 30_000
+    t = np.arange(n) / 100.0
+    keep = (t < 100.0) | (t >= 140.0)  # a 40 s hole: segments of 10,000 and 16,000 samples
+    path = write_csv(tmp_path / "gapped.csv", {
+        "t": t[keep], "gx": rng.normal(0, 1e-3, n)[keep], "gy": rng.normal(0, 1e-3, n)[keep],
+        "gz": rng.normal(0, 1e-3, n)[keep],
+    })  # fmt: skip
+    out = tmp_path / "a.json"
+    code, _, stderr = run("allan", str(path), "--gaps", policy, "--json", str(out))
+    assert code == 0, stderr
+    doc = json.loads(out.read_text())
+    assert doc["gaps"] == policy
+    assert doc["source"]["sensors"]["gyro"]["gaps"][0]["index"] == 10_000
+    segments = {"segments": 2, "longest": 1, "join": 1}[policy]
+    assert all(ch["segments"] == segments for ch in doc["channels"])
+    message = {
+        "segments": "pool the 2 contiguous segments between the 1 gap",
+        "longest": "use the longest of the 2 contiguous segments alone (16000 of 26000 samples)",
+        "join": "join the samples across the 1 gap as if contiguous",
+    }[policy]
+    assert message in " ".join(stderr.split())
+    # white noise of 1e-3 per sample: N = 1e-3 / sqrt(100 Hz) whichever way
+    n_fit = doc["channels"][0]["terms"]["N"]
+    assert n_fit == pytest.approx(1e-4, rel=0.1)
