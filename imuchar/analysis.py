@@ -11,6 +11,14 @@ import numpy as np
 from imuchar.allan.deviation import AllanDeviation, allan_deviation
 from imuchar.allan.estimators import Estimator
 from imuchar.allan.taus import TauSpec
+from imuchar.checks import (
+    Spikes,
+    clipping,
+    find_spikes,
+    remove_spikes,
+    spike_warning,
+    unit_warnings,
+)
 from imuchar.errors import InputError
 from imuchar.fit import FITTABLE, Method, NoiseFit, fit_noise
 from imuchar.records import SENSORS, ImuLog, Sensor, SensorSeries
@@ -19,6 +27,8 @@ from imuchar.records import SENSORS, ImuLog, Sensor, SensorSeries
 #: segment alone, or join the samples as if there were no gap.
 GapPolicy = Literal["segments", "longest", "join"]
 GAP_POLICIES: tuple[GapPolicy, ...] = ("segments", "longest", "join")
+#: What to do with single-sample spikes: report them, or replace them and report that.
+OutlierPolicy = Literal["keep", "remove"]
 
 
 @dataclass(frozen=True)
@@ -39,6 +49,10 @@ class ChannelAnalysis:
     fit : NoiseFit
         The IEEE 952 terms, read from ``curve`` or, for an estimator that the model does not
         describe, from an overlapping curve of the same samples (``fit.curve``).
+    spikes : Spikes
+        Single-sample spikes found (:func:`imuchar.checks.find_spikes`).
+    spikes_removed : bool
+        Whether they were replaced by the mean of their neighbours before the analysis.
     """
 
     name: str
@@ -47,6 +61,8 @@ class ChannelAnalysis:
     mean: float
     curve: AllanDeviation
     fit: NoiseFit
+    spikes: Spikes | None = None
+    spikes_removed: bool = False
 
 
 @dataclass(frozen=True)
@@ -87,10 +103,14 @@ def analyse_channel(
     method: Method,
     confidence: float,
     gaps: GapPolicy = "segments",
+    outliers: OutlierPolicy = "keep",
 ) -> ChannelAnalysis:
-    """Curve and terms of one column of ``series`` (gaps handled as ``gaps`` says)."""
+    """Curve and terms of one column of ``series`` (gaps and spikes handled as asked)."""
     y = series.data[:, axis]
     rate = series.timing.rate_hz
+    spikes = find_spikes(name, y)
+    if outliers == "remove" and spikes.index.size:
+        y = remove_spikes(y, spikes.index)
     starts = [g.index for g in series.timing.gaps]
     segments: list[int] | None = None
     if starts and gaps == "segments":
@@ -109,7 +129,10 @@ def analyse_channel(
             segments=segments,
         )  # fmt: skip
     fit = fit_noise(fitted_curve, method=method)
-    return ChannelAnalysis(name, series.sensor, series.unit, float(np.mean(y)), curve, fit)
+    return ChannelAnalysis(
+        name, series.sensor, series.unit, float(np.mean(y)), curve, fit, spikes,
+        outliers == "remove" and spikes.index.size > 0,
+    )  # fmt: skip
 
 
 def analyse_log(
@@ -120,6 +143,7 @@ def analyse_log(
     method: Method = "lsq",
     confidence: float = 0.683,
     gaps: GapPolicy = "segments",
+    outliers: OutlierPolicy = "keep",
 ) -> LogAnalysis:
     """Allan curve and IEEE 952 terms of every axis of every sensor in ``log``.
 
@@ -135,6 +159,9 @@ def analyse_log(
         Gaps in the time stamps: pool the contiguous segments (see the ``segments`` of
         :func:`imuchar.allan_deviation`), use the longest segment alone, or join the samples
         as if contiguous (biased when the gaps are long).
+    outliers : {"keep", "remove"}
+        Single-sample spikes (:func:`imuchar.checks.find_spikes`) are always reported;
+        ``"remove"`` replaces each by the mean of its neighbours first.
 
     Returns
     -------
@@ -142,15 +169,28 @@ def analyse_log(
     """
     if gaps not in GAP_POLICIES:
         raise InputError(f"unknown gap handling {gaps!r}; use one of {', '.join(GAP_POLICIES)}")
+    if outliers not in ("keep", "remove"):
+        raise InputError(f"unknown outlier handling {outliers!r}; use keep or remove")
     warnings = list(log.warnings)
+    warnings += unit_warnings(log)
     channels = [
         analyse_channel(
             name, series, axis, estimator=estimator, taus=taus, method=method,
-            confidence=confidence, gaps=gaps,
+            confidence=confidence, gaps=gaps, outliers=outliers,
         )
         for series in log.sensors
         for axis, name in enumerate(series.channel_names)
     ]  # fmt: skip
+    for series in log.sensors:
+        for axis, name in enumerate(series.channel_names):
+            clipped = clipping(name, series.data[:, axis], series.unit)
+            if clipped:
+                warnings.append(clipped)
+    for ch in channels:
+        rate = ch.curve.rate_hz
+        line = None if ch.spikes is None else spike_warning(ch.spikes, rate, ch.spikes_removed)
+        if line:
+            warnings.append(line)
     for ch in channels:
         if not np.any(ch.curve.deviation > 0):
             warnings.append(

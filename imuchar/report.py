@@ -65,6 +65,11 @@ def _channel_json(ch: ChannelAnalysis) -> dict[str, Any]:
         "upper": _list(ch.curve.upper),
         "edf": _list(ch.curve.edf),
         "segments": ch.curve.n_segments,
+        "spikes": {
+            "count": 0 if ch.spikes is None else int(ch.spikes.index.size),
+            "removed": ch.spikes_removed,
+            "time_s": [] if ch.spikes is None else _list(ch.spikes.index[:100] / ch.curve.rate_hz),
+        },
         "n_terms": [int(n) for n in ch.curve.n_terms],
         "noise_alpha": [int(a) for a in ch.curve.alpha],
         "terms": terms,

@@ -92,6 +92,14 @@ def _check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> 
     "join the samples as if contiguous.",
 )
 @click.option(
+    "--outliers",
+    type=click.Choice(["keep", "remove"]),
+    default="keep",
+    show_default=True,
+    help="Single-sample spikes are reported; remove replaces each by the mean of its "
+    "neighbours before the analysis.",
+)
+@click.option(
     "--json", "json_path", metavar="PATH", help="Write the curves and terms as JSON (SI)."
 )
 @click.option("--csv", "csv_path", metavar="PATH", help="Write the curves as CSV.")
@@ -105,6 +113,7 @@ def allan(
     method: str,
     confidence: float,
     gaps: str,
+    outliers: str,
     json_path: str | None,
     csv_path: str | None,
     plot_path: str | None,
@@ -148,6 +157,7 @@ def allan(
         method=method,  # type: ignore[arg-type]
         confidence=confidence,
         gaps=gaps,  # type: ignore[arg-type]
+        outliers=outliers,  # type: ignore[arg-type]
     )
     texts: dict[str, str] = {}
     if kalibr_path:

@@ -31,13 +31,15 @@ def reader_options(func: F) -> F:
             "--gyro-unit",
             type=click.Choice(["rad/s", "deg/s"]),
             default=None,
-            help="Unit of the gyro columns (default: from the column names, else rad/s).",
+            help="Unit of the gyro samples (default: from the column names, else rad/s; for a "
+            "ROS or MCAP log, what a driver that breaks the rad/s convention wrote).",
         ),
         click.option(
             "--accel-unit",
             type=click.Choice(["m/s^2", "g"]),
             default=None,
-            help="Unit of the accelerometer columns (default: from the names, else m/s^2).",
+            help="Unit of the accelerometer samples (default: from the column names, else "
+            "m/s^2; for a ROS or MCAP log, what the driver wrote).",
         ),
         click.option(
             "--time-unit",

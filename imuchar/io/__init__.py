@@ -87,7 +87,9 @@ TABLE_OPTIONS = frozenset(
      "time_unit"}
 )  # fmt: skip
 #: Options of the MCAP and ROS bag readers.
-MESSAGE_OPTIONS = frozenset({"topic", "gyro_topic", "accel_topic", "time", "progress"})
+MESSAGE_OPTIONS = frozenset(
+    {"topic", "gyro_topic", "accel_topic", "time", "progress", "gyro_unit", "accel_unit"}
+)
 _OPTION_NAME = {"rate_hz": "--rate", "time": "--time", "progress": "progress"}
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"

@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.errors import InputError, LogError
+from imuchar.io.columns import SENSOR_UNITS, UNIT_SCALE
 from imuchar.io.messages import IMU, IMU_TYPES, VECTOR3_STAMPED, Container, TopicInfo
 from imuchar.io.timing import analyse_time_ns, timing_warnings
 from imuchar.records import ImuLog, LogSource, Sensor, SensorSeries
@@ -163,6 +164,8 @@ def read_container(
     accel_topic: str | None = None,
     time: TimeSource = "header",
     progress: bool = False,
+    gyro_unit: str | None = None,
+    accel_unit: str | None = None,
 ) -> ImuLog:
     """The ImuLog of the IMU topic(s) of a container.
 
@@ -181,6 +184,9 @@ def read_container(
     progress : bool
         Show a progress bar on stderr if the read takes longer than about two seconds and
         stderr is a terminal.
+    gyro_unit, accel_unit : str, optional
+        What the messages really hold, when a driver breaks the ROS convention (rad/s,
+        m/s^2): ``"deg/s"`` or ``"g"``; the samples are converted to SI.
 
     Raises
     ------
@@ -233,22 +239,35 @@ def read_container(
             warnings.append(f"{name}: every header.stamp is zero; using the log time instead")
             stamps = got.log[: got.size]
             time_source = "log"
+        values = got.values[: got.size]
+        bad = ~np.isfinite(values).all(axis=1)
+        if bad.any():
+            n_bad = int(bad.sum())
+            where = f"the first is message {int(np.argmax(bad))}"
+            if n_bad >= bad.size - 1:
+                raise LogError(
+                    f"{path}: {n_bad} of {bad.size} messages on {name} have NaN or Inf values "
+                    f"({where}); nothing is left to analyse: the driver or the log is broken"
+                )
+            warnings.append(
+                f"{name}: dropped {n_bad} messages with NaN or Inf values ({where}); they "
+                "count as missing samples (gaps)"
+            )
+            stamps, values = stamps[~bad], values[~bad]
         analysis = analyse_time_ns(
             stamps, label=f"{path}: {name}", hint="try --time log (the receive time)"
         )
-        values = analysis.take(got.values[: got.size])
-        bad = ~np.isfinite(values).all(axis=1)
-        if bad.any():
-            raise LogError(
-                f"{path}: {name} has {int(bad.sum())} messages with NaN or Inf values (the "
-                f"first at message {int(np.argmax(bad))}); the driver or the log is broken"
-            )
+        values = analysis.take(values)
         warnings.extend(f"{name}: {line}" for line in timing_warnings(analysis.timing))
         for k, sensor in enumerate(w.sensors):
+            data = np.ascontiguousarray(values[:, 3 * k : 3 * k + 3])
+            scale = _unit_scale(sensor, gyro_unit if sensor == "gyro" else accel_unit)
+            if scale != 1.0:
+                data *= scale
             series[sensor] = SensorSeries(
                 sensor=sensor,
                 time_s=analysis.time_s,
-                data=np.ascontiguousarray(values[:, 3 * k : 3 * k + 3]),
+                data=data,
                 timing=analysis.timing,
                 columns=tuple(f"{name}:{f}" for f in _fields(w.topic.msgtype, sensor)),
             )
@@ -274,6 +293,14 @@ def open_container(path: str, format: str) -> Container:
 
         return Ros2BagContainer(path)
     raise InputError(f"{path}: {format!r} is not a message container format")
+
+
+def _unit_scale(sensor: Sensor, unit: str | None) -> float:
+    if unit is None:
+        return 1.0
+    if unit not in SENSOR_UNITS[sensor]:
+        raise InputError(f"--{sensor}-unit {unit!r}: use one of {', '.join(SENSOR_UNITS[sensor])}")
+    return UNIT_SCALE[unit]
 
 
 def _fields(msgtype: str, sensor: Sensor) -> tuple[str, ...]:

@@ -19,12 +19,14 @@ import numpy as np
 
 from imuchar.errors import InputError, LogError
 from imuchar.records import Sensor
+from imuchar.units import DEG, STANDARD_GRAVITY
 
 __all__ = [
     "COLUMN_OPTION",
     "SENSORS",
     "SENSOR_UNITS",
     "TIME_DIVISOR",
+    "UNIT_SCALE",
     "AccelUnit",
     "Channels",
     "GyroUnit",
@@ -42,6 +44,8 @@ TimeUnit = Literal["s", "ms", "us", "ns"]
 
 SENSORS: tuple[Sensor, ...] = ("gyro", "accel")
 SENSOR_UNITS: dict[Sensor, tuple[str, ...]] = {"gyro": ("rad/s", "deg/s"), "accel": ("m/s^2", "g")}
+#: SI per unit of the sensor units a log may use.
+UNIT_SCALE: dict[str, float] = {"rad/s": 1.0, "deg/s": DEG, "m/s^2": 1.0, "g": STANDARD_GRAVITY}
 """The units each sensor's columns may be in; the first is the default (SI)."""
 COLUMN_OPTION: dict[str, str] = {
     "time": "--time-column NAME",

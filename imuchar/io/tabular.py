@@ -20,6 +20,7 @@ from imuchar.io.columns import (
     SENSOR_UNITS,
     SENSORS,
     TIME_DIVISOR,
+    UNIT_SCALE,
     Selection,
     TableOptions,
     found_names,
@@ -33,7 +34,6 @@ from imuchar.io.timing import (
     uniform_time,
 )
 from imuchar.records import ImuLog, LogSource, Sensor, SensorSeries
-from imuchar.units import DEG, STANDARD_GRAVITY
 
 __all__ = ["TableFormat", "build_log", "require_file"]
 
@@ -41,8 +41,6 @@ TableFormat = Literal["csv", "parquet"]
 
 NS_MIN_STEP = 1000
 """Integer-valued stamps whose median positive step is at least this are read as nanoseconds."""
-
-_SCALE: dict[str, float] = {"rad/s": 1.0, "deg/s": DEG, "m/s^2": 1.0, "g": STANDARD_GRAVITY}
 
 
 # --- values ------------------------------------------------------------------------------
@@ -119,15 +117,24 @@ def build_log(
                 f"{str(columns[name].iloc[rows[0]])!r} at data row {rows[0] + 1}; fix them or "
                 f"pass {COLUMN_OPTION[role[name]]} to use other columns"
             )
+    warnings = list(selection.warnings)
+    rows_kept: npt.NDArray[np.intp] | None = None
     if bad.any():
         rows = np.flatnonzero(bad)
         first = next(k for k, v in values.items() if not np.isfinite(v[rows[0]]))
-        raise LogError(
-            f"{label}: {rows.size} row(s) with NaN, empty or infinite values, the first at data "
-            f"row {rows[0] + 1} (column {first!r}); remove or repair those rows"
+        where = f"the first at data row {rows[0] + 1} (column {first!r})"
+        if rows.size >= n_rows - 1:
+            raise LogError(
+                f"{label}: {rows.size} of {n_rows} rows have NaN, empty or infinite values, "
+                f"{where}; nothing is left to analyse: repair the log"
+            )
+        rows_kept = np.flatnonzero(~bad)
+        values = {k: v[rows_kept] for k, v in values.items()}
+        n_rows = rows_kept.size
+        warnings.append(
+            f"dropped {rows.size} row(s) with NaN, empty or infinite values, {where}; they "
+            "count as missing samples (gaps)"
         )
-
-    warnings = list(selection.warnings)
     if selection.time is not None:
         analysis = _analyse_column(
             values[selection.time],
@@ -143,6 +150,10 @@ def build_log(
         time_source = f"column:{str(selection.time).strip()}"
     elif opts.rate_hz is not None:
         analysis = uniform_time(n_rows, opts.rate_hz, label=label, hint="give a longer log")
+        if rows_kept is not None:  # the dropped rows leave gaps in the k / rate stamps
+            analysis = analyse_time(
+                rows_kept / float(opts.rate_hz), label=label, hint="give a longer log"
+            )
         time_source = "rate"
     else:
         raise LogError(
@@ -167,8 +178,8 @@ def build_log(
         data = np.empty((n_rows, len(ch.columns)), dtype=np.float64)
         for i, c in enumerate(ch.columns):
             data[:, i] = values[c]
-        if _SCALE[unit] != 1.0:
-            data *= _SCALE[unit]
+        if UNIT_SCALE[unit] != 1.0:
+            data *= UNIT_SCALE[unit]
         sensors[sensor] = SensorSeries(
             sensor=sensor,
             time_s=analysis.time_s,

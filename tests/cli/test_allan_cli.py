@@ -132,13 +132,17 @@ def test_failure_leaves_an_existing_output_alone(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.json", "short.csv"]
 
 
-def test_nan_samples_are_refused_with_the_file_named(tmp_path: Path) -> None:
+def test_nan_samples_are_dropped_with_a_warning(tmp_path: Path) -> None:
     path = tmp_path / "nan.csv"
     t = np.arange(1000) / 100.0
-    rows = ["t,gx,gy,gz"] + [f"{ti},0.1,{'nan' if i == 500 else 0.2},0.3" for i, ti in enumerate(t)]
+    bad = range(500, 520)
+    rows = ["t,gx,gy,gz"] + [f"{ti},0.1,{'nan' if i in bad else 0.2},0.3" for i, ti in enumerate(t)]
     path.write_text("\n".join(rows) + "\n")
     code, _, stderr = run("allan", str(path))
-    assert code == 1 and str(path) in stderr and "NaN" in stderr
+    assert code == 0
+    text = " ".join(stderr.split())
+    assert "dropped 20 row(s) with NaN" in text and "1 gap in the time stamps" in text
+    assert "pool the 2 contiguous segments" in text
 
 
 def test_help_does_not_import_the_numeric_stack() -> None:

@@ -102,8 +102,25 @@ def test_topic_choice_lists_candidates(tmp_path: Path) -> None:
         read_log(path, topic="/g")
     with pytest.raises(InputError, match="--topic reads one"):
         read_log(path, topic="/g", gyro_topic="/g")
-    with pytest.raises(InputError, match="--gyro-unit applies to CSV and Parquet"):
-        read_log(path, gyro_topic="/g", gyro_unit="deg/s")
+    with pytest.raises(InputError, match="--time-column applies to CSV and Parquet"):
+        read_log(path, gyro_topic="/g", accel_topic="/a", time_column="t")
+
+
+@pytest.mark.parametrize("suffix", [".mcap", ".bag"])
+def test_a_driver_that_logs_deg_s_and_g_is_converted_on_request(
+    tmp_path: Path, suffix: str
+) -> None:
+    """Messages that hold deg/s and g (against the ROS convention), read with --gyro-unit
+    deg/s and --accel-unit g, come back in SI: the scale is pi/180 and 9.80665."""
+    log = _log(seconds=5.0)
+    assert log.gyro is not None and log.accel is not None
+    path = write_log(log, tmp_path / f"raw{suffix}")
+    back = read_log(path, gyro_unit="deg/s", accel_unit="g")
+    assert back.gyro is not None and back.accel is not None
+    np.testing.assert_allclose(back.gyro.data, log.gyro.data * np.pi / 180.0, rtol=1e-15)
+    np.testing.assert_allclose(back.accel.data, log.accel.data * 9.80665, rtol=1e-15)
+    with pytest.raises(InputError, match="--gyro-unit 'mrad/s': use one of rad/s, deg/s"):
+        read_log(path, gyro_unit="mrad/s")
 
 
 def test_messy_stamps_are_sorted_deduplicated_and_gaps_found(tmp_path: Path) -> None:
@@ -188,3 +205,20 @@ def test_header_stamps_all_zero_fall_back_to_log_time(tmp_path: Path) -> None:
     assert log.source.time_source == "log"
     assert any("every header.stamp is zero" in w for w in log.warnings)
     assert log.gyro is not None and log.gyro.timing.rate_hz == pytest.approx(200.0)
+
+
+@pytest.mark.parametrize("suffix", [".mcap", ".bag"])
+def test_nan_messages_are_dropped_as_missing_samples(tmp_path: Path, suffix: str) -> None:
+    log = _log(seconds=20.0)
+    assert log.gyro is not None
+    data = log.gyro.data.copy()
+    data[300:310, 1] = np.nan
+    data[900, 2] = np.inf
+    broken = dataclasses.replace(log, gyro=dataclasses.replace(log.gyro, data=data))
+    back = read_log(write_log(broken, tmp_path / f"nan{suffix}"))
+    assert back.gyro is not None and back.gyro.data.shape == (2000 - 11, 3)
+    assert np.isfinite(back.gyro.data).all()
+    text = " ".join(back.warnings)
+    assert "dropped 11 messages with NaN or Inf values (the first is message 300)" in text
+    gaps = back.gyro.timing.gaps
+    assert [g.index for g in gaps] == [300] and gaps[0].missing == 10

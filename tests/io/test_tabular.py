@@ -119,17 +119,44 @@ def test_non_numeric_values(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize(("value", "word"), [("nan", "NaN"), ("inf", "infinite"), ("", "empty")])
-def test_nan_inf_and_empty_samples(tmp_path: Path, value: str, word: str) -> None:
+def test_nan_inf_and_empty_samples_are_dropped_as_gaps(
+    tmp_path: Path, value: str, word: str
+) -> None:
     path = tmp_path / "log.csv"
     lines = [f"{k / 10},1,2,3" for k in range(10)]
     lines[3] = f"0.3,1,{value},3"
     lines[7] = f"0.7,{value},2,3"
     path.write_text("t,gx,gy,gz\n" + "\n".join(lines) + "\n")
-    with pytest.raises(LogError) as info:
+    log = read_log(path)
+    assert log.gyro is not None
+    assert log.gyro.data.shape == (8, 3)
+    np.testing.assert_array_equal(log.gyro.time_s, [0, 0.1, 0.2, 0.4, 0.5, 0.6, 0.8, 0.9])
+    text = " ".join(log.warnings)
+    assert word in text
+    assert "dropped 2 row(s) with" in text and "first at data row 4 (column 'gy')" in text
+    # a single missing sample is a period of 2: not a gap at GAP_FACTOR 3, but counted
+    assert log.gyro.timing.n_samples == 8
+
+
+def test_nan_rows_without_a_time_column_leave_gaps(tmp_path: Path) -> None:
+    path = tmp_path / "log.csv"
+    rows = ["1,2,3"] * 20
+    for k in range(5, 10):
+        rows[k] = "nan,2,3"
+    path.write_text("gx,gy,gz\n" + "\n".join(rows) + "\n")
+    log = read_log(path, rate_hz=10.0)
+    assert log.gyro is not None
+    gaps = log.gyro.timing.gaps
+    assert len(gaps) == 1 and gaps[0].index == 5 and gaps[0].missing == 5
+    assert gaps[0].length_s == pytest.approx(0.6)
+
+
+def test_a_log_of_nan_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "log.csv"
+    path.write_text("t,gx,gy,gz\n0,nan,1,1\n0.1,1,nan,1\n0.2,1,1,inf\n")
+    with pytest.raises(LogError, match=r"3 of 3 rows have NaN.*nothing is left") as info:
         read_log(path)
-    text = message(info)
-    assert str(path) in text and word in text
-    assert "2 row(s) with" in text and "first at data row 4 (column 'gy')" in text
+    assert str(path) in message(info)
 
 
 def test_no_time_and_no_rate(tmp_path: Path) -> None:

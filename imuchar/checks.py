@@ -1,0 +1,210 @@
+"""Plausibility checks of a still IMU's samples: units, saturation, spikes.
+
+Every check is cheap (a few passes over the samples) and only warns: what to do about a
+finding is the user's call, and each warning says which option does it.  The thresholds are
+set for a still IMU, which is what imuchar analyses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from imuchar.records import ImuLog, SensorSeries
+from imuchar.units import DEG, STANDARD_GRAVITY
+
+FloatArray = npt.NDArray[np.float64]
+
+#: A still gyro reads its bias and the Earth rate (7.3e-5 rad/s): a mean beyond this, rad/s,
+#: (11 deg/s) on any axis is implausible in rad/s.
+GYRO_MEAN_LIMIT = 0.2
+#: Nor is a per-sample scatter beyond this, rad/s (about 3 deg/s).
+GYRO_STD_LIMIT = 0.05
+#: A still accelerometer's mean vector has gravity's norm, 9.81 m/s^2, within this fraction
+#: (calibration errors, local gravity 9.78-9.83).
+GRAVITY_TOLERANCE = 0.08
+#: A single-sample departure from the mean of its two neighbours beyond this many robust
+#: sigmas is a spike (white noise exceeds 12 sigma with probability 4e-33 per sample).
+SPIKE_SIGMAS = 12.0
+#: A run of samples at the channel's extreme counts as clipping when the extreme lies beyond
+#: this many robust sigmas from the median.
+CLIP_SIGMAS = 6.0
+#: At most this many points estimate a robust sigma (a strided subsample: the median of
+#: absolute deviations needs no more, and it keeps the checks cheap on long logs).
+_SIGMA_POINTS = 1 << 16
+
+
+@dataclass(frozen=True)
+class Spikes:
+    """Single-sample spikes found in one channel.
+
+    Attributes
+    ----------
+    channel : str
+    index : ndarray of int64
+        Sample indices of the spikes, increasing.
+    size : ndarray of float64
+        Their departure from the mean of the neighbours, in robust sigmas.
+    """
+
+    channel: str
+    index: npt.NDArray[np.int64]
+    size: FloatArray
+
+
+def robust_sigma(values: FloatArray) -> float:
+    """1.4826 times the median absolute deviation (the sigma of Gaussian values).
+
+    On a strided subsample of at most 65,536 points; falls back to the scaled mean absolute
+    deviation when more than half the values are equal (coarsely quantized data).
+    """
+    step = max(1, values.size // _SIGMA_POINTS)
+    sub = values[::step]
+    if sub.size == 0:
+        return 0.0
+    centre = float(np.median(sub))
+    dev = np.abs(sub - centre)
+    mad = float(np.median(dev))
+    if mad > 0.0:
+        return 1.4826 * mad
+    return 1.2533 * float(np.mean(dev))
+
+
+def find_spikes(name: str, y: FloatArray, sigmas: float = SPIKE_SIGMAS) -> Spikes:
+    """Samples that depart from both neighbours by more than ``sigmas`` robust sigmas.
+
+    Parameters
+    ----------
+    name : str
+        The channel's name, for the result.
+    y : ndarray, shape (n,)
+        The samples.
+    sigmas : float
+        The threshold, in robust sigmas of the second difference.
+
+    Returns
+    -------
+    Spikes
+
+    Notes
+    -----
+    d[i] = y[i] - (y[i-1] + y[i+1]) / 2 is a local, drift-free residual.  A spike of height h
+    gives d = h at the spike and -h/2 at its neighbours, so a spike is where |d| passes the
+    threshold and is at least 1.5 times both neighbouring |d|; a step (a level change) gives
+    two equal |d| and is not a spike.  The end samples are never flagged.
+    """
+    empty = Spikes(name, np.zeros(0, np.int64), np.zeros(0))
+    if y.size < 5:
+        return empty
+    d = y[1:-1] - 0.5 * (y[:-2] + y[2:])
+    sigma = robust_sigma(d)
+    if not sigma > 0.0:
+        return empty
+    big = np.flatnonzero(np.abs(d) > sigmas * sigma)
+    if big.size == 0:
+        return empty
+    a = np.abs(d)
+    left = np.where(big > 0, a[np.maximum(big - 1, 0)], 0.0)
+    right = np.where(big < a.size - 1, a[np.minimum(big + 1, a.size - 1)], 0.0)
+    peak = big[(a[big] >= 1.5 * left) & (a[big] >= 1.5 * right)]
+    return Spikes(name, (peak + 1).astype(np.int64), a[peak] / sigma)
+
+
+def remove_spikes(y: FloatArray, index: npt.NDArray[np.int64]) -> FloatArray:
+    """A copy of ``y`` with each spike replaced by the mean of its two neighbours."""
+    out = y.copy()
+    if index.size:
+        out[index] = 0.5 * (y[index - 1] + y[index + 1])
+    return out
+
+
+def clipping(name: str, y: FloatArray, unit: str) -> str | None:
+    """A warning if the channel sits at its extreme in a run of samples (a saturated sensor)."""
+    if y.size < 100:
+        return None
+    sigma = robust_sigma(y)
+    if not sigma > 0.0:
+        return None
+    centre = float(np.median(y[:: max(1, y.size // _SIGMA_POINTS)]))
+    lines = []
+    for label, value in (("maximum", float(y.max())), ("minimum", float(y.min()))):
+        if abs(value - centre) <= CLIP_SIGMAS * sigma:
+            continue
+        count = int(np.count_nonzero(y == value))
+        if count >= 3:
+            lines.append(f"{count} samples at its {label} {value:.6g} {unit}")
+    if not lines:
+        return None
+    return (
+        f"{name}: {' and '.join(lines)}, far outside its noise: the sensor saturated (clipped "
+        "at its range)?  The Allan terms are biased where it did; use a stiller record or a "
+        "larger range"
+    )
+
+
+def unit_warnings(log: ImuLog) -> list[str]:
+    """Warnings for samples whose size only makes sense in another unit."""
+    out: list[str] = []
+    if log.gyro is not None and log.gyro.data.shape[0]:
+        out += _gyro_units(log.gyro)
+    if log.accel is not None and log.accel.data.shape[0] and log.accel.data.shape[1] == 3:
+        out += _accel_units(log.accel)
+    return out
+
+
+def _gyro_units(series: SensorSeries) -> list[str]:
+    mean = series.data.mean(axis=0)
+    worst = int(np.argmax(np.abs(mean)))
+    std = np.array([robust_sigma(series.data[:, k]) for k in range(series.data.shape[1])])
+    if abs(mean[worst]) > GYRO_MEAN_LIMIT:
+        what = f"{series.channel_names[worst]} averages {mean[worst]:.4g} rad/s"
+    elif float(np.max(std)) > GYRO_STD_LIMIT:
+        k = int(np.argmax(std))
+        what = f"{series.channel_names[k]} scatters by {std[k]:.4g} rad/s from sample to sample"
+    else:
+        return []
+    return [
+        f"{what} on what should be a still IMU, which reads well under {GYRO_MEAN_LIMIT} "
+        f"rad/s ({GYRO_MEAN_LIMIT / DEG:.0f} deg/s): is the log in deg/s? pass "
+        "--gyro-unit deg/s if so"
+    ]
+
+
+def _accel_units(series: SensorSeries) -> list[str]:
+    norm = float(np.linalg.norm(series.data.mean(axis=0)))
+    g = STANDARD_GRAVITY
+    if abs(norm - g) <= GRAVITY_TOLERANCE * g:
+        return []
+    start = f"the accelerometer's mean vector has norm {norm:.4g} m/s^2, not gravity's 9.81"
+    if abs(norm - 1.0) <= GRAVITY_TOLERANCE:
+        return [f"{start}: is the log in g? pass --accel-unit g if so"]
+    if abs(norm - 1000.0) <= 1000.0 * GRAVITY_TOLERANCE:
+        return [f"{start}: is the log in mg? convert it to m/s^2 or g first"]
+    if norm < 0.1 * g:
+        return [
+            f"{start}: gravity seems removed (linear acceleration); the noise terms are "
+            "unaffected, but the mean is not a bias"
+        ]
+    return [f"{start}: moving, miscalibrated, or in another unit?"]
+
+
+def spike_warning(spikes: Spikes, rate_hz: float, removed: bool) -> str | None:
+    """One line about a channel's spikes, or None if it has none."""
+    n = spikes.index.size
+    if n == 0:
+        return None
+    where = ", ".join(f"{i / rate_hz:.6g} s" for i in spikes.index[:3].tolist())
+    more = f" and {n - 3} more" if n > 3 else ""
+    size = float(spikes.size.max())
+    done = (
+        "replaced each by the mean of its neighbours (--outliers remove)"
+        if removed
+        else "they inflate the short-tau deviation; --outliers remove replaces them"
+    )
+    noun = "spike" if n == 1 else "spikes"
+    return (
+        f"{spikes.channel}: {n} single-sample {noun} (up to {size:.0f} sigma) at {where}"
+        f"{more} after the first sample; {done}"
+    )
