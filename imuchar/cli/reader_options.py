@@ -47,6 +47,12 @@ def reader_options(func: F) -> F:
             default=None,
             help="Unit of the time column (default: from its name, else s or integer ns).",
         ),
+        click.option(
+            "--sensor",
+            type=click.Choice(["gyro", "accel"]),
+            default=None,
+            help="Analyse only this sensor (half the memory of a very long log).",
+        ),
         click.option("--topic", help="The sensor_msgs/Imu topic of a ROS or MCAP log."),
         click.option(
             "--gyro-topic",
@@ -86,5 +92,6 @@ def reader_kwargs(values: dict[str, Any]) -> dict[str, Any]:
         "gyro_topic": values["gyro_topic"],
         "accel_topic": values["accel_topic"],
         "time": values["time_source"],
+        "sensor": values.get("sensor"),
         "progress": True,
     }

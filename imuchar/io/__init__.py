@@ -84,11 +84,12 @@ def _is_text(path: Path, head: bytes | None) -> bool:
 #: Options of the CSV and Parquet readers.
 TABLE_OPTIONS = frozenset(
     {"time_column", "gyro_columns", "accel_columns", "gyro_unit", "accel_unit", "rate_hz",
-     "time_unit"}
+     "time_unit", "sensor"}
 )  # fmt: skip
 #: Options of the MCAP and ROS bag readers.
 MESSAGE_OPTIONS = frozenset(
-    {"topic", "gyro_topic", "accel_topic", "time", "progress", "gyro_unit", "accel_unit"}
+    {"topic", "gyro_topic", "accel_topic", "time", "progress", "gyro_unit", "accel_unit",
+     "sensor"}
 )
 _OPTION_NAME = {"rate_hz": "--rate", "time": "--time", "progress": "progress"}
 
@@ -248,4 +249,36 @@ def read_log(path: str | os.PathLike[str], *, format: str | None = None, **optio
         flag = _OPTION_NAME.get(key, "--" + key.replace("_", "-"))
         kind = "ROS and MCAP logs" if key in MESSAGE_OPTIONS else "CSV and Parquet logs"
         raise InputError(f"{path}: {flag} applies to {kind}, and this is {reader.description}")
+    if reader.options is TABLE_OPTIONS:
+        sensor = own.pop("sensor", None)
+        if reader.name == "parquet":
+            _check_parquet_memory(path, one_sensor=sensor is not None)
+        log = reader.read(path, **own)
+        return log if sensor is None else _one_sensor(log, sensor, str(path))
     return reader.read(path, **own)
+
+
+def _check_parquet_memory(path: str | os.PathLike[str], *, one_sensor: bool) -> None:
+    """The memory check of :mod:`imuchar.io.memory`, from the row count in the footer."""
+    import pyarrow.parquet as pq
+
+    from imuchar.io.memory import check_memory
+
+    try:
+        rows = pq.ParquetFile(path).metadata.num_rows
+    except Exception:  # a damaged file: its reader says what is wrong
+        return
+    check_memory(str(path), rows, 3 if one_sensor else 6, one_sensor=one_sensor)
+
+
+def _one_sensor(log: ImuLog, sensor: str, label: str) -> ImuLog:
+    """``log`` with only ``sensor`` (``--sensor``)."""
+    import dataclasses
+
+    if sensor not in ("gyro", "accel"):
+        raise InputError(f"--sensor {sensor!r}: use gyro or accel")
+    if getattr(log, sensor) is None:
+        raise InputError(f"{label} has no {sensor} samples; leave out --sensor {sensor}")
+    if sensor == "gyro":
+        return dataclasses.replace(log, accel=None)
+    return dataclasses.replace(log, gyro=None)

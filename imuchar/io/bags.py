@@ -17,9 +17,10 @@ import numpy.typing as npt
 
 from imuchar.errors import InputError, LogError
 from imuchar.io.columns import SENSOR_UNITS, UNIT_SCALE
+from imuchar.io.memory import check_memory
 from imuchar.io.messages import IMU, IMU_TYPES, VECTOR3_STAMPED, Container, TopicInfo
 from imuchar.io.timing import analyse_time_ns, timing_warnings
-from imuchar.records import ImuLog, LogSource, Sensor, SensorSeries
+from imuchar.records import SENSORS, ImuLog, LogSource, Sensor, SensorSeries
 
 TimeSource = Literal["header", "log"]
 #: Seconds a read may take before a progress bar appears (on a terminal only).
@@ -166,6 +167,7 @@ def read_container(
     progress: bool = False,
     gyro_unit: str | None = None,
     accel_unit: str | None = None,
+    sensor: Sensor | None = None,
 ) -> ImuLog:
     """The ImuLog of the IMU topic(s) of a container.
 
@@ -187,6 +189,8 @@ def read_container(
     gyro_unit, accel_unit : str, optional
         What the messages really hold, when a driver breaks the ROS convention (rad/s,
         m/s^2): ``"deg/s"`` or ``"g"``; the samples are converted to SI.
+    sensor : {"gyro", "accel"}, optional
+        Read only this sensor (half the memory of a long log).
 
     Raises
     ------
@@ -202,7 +206,17 @@ def read_container(
     wanted = choose_topics(
         path, container.topics(), topic=topic, gyro_topic=gyro_topic, accel_topic=accel_topic
     )
+    if sensor is not None:
+        if sensor not in SENSORS:
+            raise InputError(f"--sensor {sensor!r}: use gyro or accel")
+        wanted = tuple(_Wanted(w.topic, (sensor,)) for w in wanted if sensor in w.sensors)
+        if not wanted:
+            raise InputError(f"{path}: the chosen topics give no {sensor} samples")
     infos = {w.topic.topic: w for w in wanted}
+    counts = [w.topic.count for w in wanted]
+    if min(counts) >= 0:  # the index gives every count
+        axes = sum(3 * len(w.sensors) for w in wanted)
+        check_memory(path, max(counts), axes, one_sensor=sensor is not None)
     store = {name: _Growing(w.topic.count, 3 * len(w.sensors)) for name, w in infos.items()}
     advance = _progress(container, progress)
     md5_of = getattr(container, "md5", None)  # ROS 1 bags know each connection's MD5 sum
