@@ -52,7 +52,7 @@ def _check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> 
 
 
 @click.command()
-@click.argument("log", type=click.Path(dir_okay=True, path_type=str))
+@click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=True, path_type=str))
 @reader_options
 @click.option(
     "--estimator",
@@ -106,8 +106,20 @@ def _check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> 
 @click.option("--plot", "plot_path", metavar="PATH", help="Write the plot (.png, .svg or .pdf).")
 @click.option("--kalibr", "kalibr_path", metavar="PATH", help="Write a Kalibr imu.yaml.")
 @click.option("--rostopic", default="/imu0", show_default=True, help="rostopic in imu.yaml.")
+@click.option(
+    "--jobs",
+    type=click.IntRange(1),
+    default=1,
+    show_default=True,
+    help="Several logs: analyse this many at once, in separate processes.",
+)
+@click.option(
+    "--out-dir",
+    metavar="DIR",
+    help="Several logs: write each log's LABEL.json (and LABEL.png with --plot) here.",
+)
 def allan(
-    log: str,
+    logs: tuple[str, ...],
     estimator: str,
     taus_text: str,
     method: str,
@@ -119,15 +131,34 @@ def allan(
     plot_path: str | None,
     kalibr_path: str | None,
     rostopic: str,
+    jobs: int,
+    out_dir: str | None,
     **reader: Any,
 ) -> None:
-    """Allan deviation, confidence intervals and IEEE 952 noise terms of every axis of LOG.
+    """Allan deviation, confidence intervals and IEEE 952 noise terms of every axis of LOGS.
 
-    Prints a table per channel (datasheet units beside SI); warnings go to stderr.
+    Prints a table per channel (datasheet units beside SI); warnings go to stderr.  With
+    several logs (or a folder of them), each is analysed on its own and a table compares
+    their terms; --json, --csv and --plot then write the comparison, --out-dir each log's.
     """
+    from imuchar.compare import expand_logs
+
+    paths = expand_logs(logs)
+    options = {
+        "estimator": estimator, "taus": parse_taus(taus_text), "method": method,
+        "confidence": confidence, "gaps": gaps, "outliers": outliers,
+    }  # fmt: skip
+    if len(paths) > 1 or paths != list(logs):
+        if kalibr_path:
+            raise InputError(
+                "--kalibr takes one log; with several, write each log's JSON with --out-dir "
+                "and run imuchar spec LABEL.json --kalibr on the one you want"
+            )
+        _many(paths, options, reader, jobs, out_dir, json_path, csv_path, plot_path)
+        return
+    log = paths[0]
     from imuchar.io import read_log
 
-    taus = parse_taus(taus_text)
     for path in (json_path, csv_path, kalibr_path):
         _check_output(path)
     _check_output(plot_path, PLOT_FORMATS)
@@ -150,15 +181,7 @@ def allan(
                 f"cannot write {kalibr_path}: {log} has no {missing[0]} samples, and Kalibr's "
                 "imu.yaml needs both sensors; leave out --kalibr"
             )
-    analysis = analyse_log(
-        data,
-        estimator=estimator,  # type: ignore[arg-type]
-        taus=taus,
-        method=method,  # type: ignore[arg-type]
-        confidence=confidence,
-        gaps=gaps,  # type: ignore[arg-type]
-        outliers=outliers,  # type: ignore[arg-type]
-    )
+    analysis = analyse_log(data, **options)
     texts: dict[str, str] = {}
     if kalibr_path:
         texts[kalibr_path] = kalibr_yaml(analysis, rostopic)
@@ -184,3 +207,71 @@ def allan(
         fig = allan_figure(analysis)
         with atomic_output(plot_path) as tmp:
             save_figure(fig, str(tmp), plot_path.rsplit(".", 1)[-1].lower())
+
+
+def _many(
+    paths: list[str],
+    options: dict[str, Any],
+    reader: dict[str, Any],
+    jobs: int,
+    out_dir: str | None,
+    json_path: str | None,
+    csv_path: str | None,
+    plot_path: str | None,
+) -> None:
+    """Several logs: each analysed on its own, then the comparison table and files."""
+    from pathlib import Path
+
+    from imuchar.atomic import atomic_output
+    from imuchar.compare import (
+        LogSummary,
+        analyse_logs,
+        comparison_csv,
+        comparison_json,
+        comparison_table,
+    )
+
+    for path in (json_path, csv_path):
+        _check_output(path)
+    _check_output(plot_path, PLOT_FORMATS)
+    if out_dir is not None and not Path(out_dir).is_dir():
+        raise InputError(f"--out-dir {out_dir}: no such folder; create it first")
+    kwargs = reader_kwargs(reader)
+    kwargs["progress"] = False  # one bar per log would interleave
+
+    def report(summary: LogSummary) -> None:
+        if summary.error is not None:
+            click.echo(f"imuchar: error: {summary.error}", err=True)
+            return
+        for warning in summary.warnings:
+            click.echo(f"imuchar: warning: {summary.label}: {warning}", err=True)
+
+    plot_format = None
+    if plot_path and out_dir:
+        plot_format = plot_path.rsplit(".", 1)[-1].lower()
+    comparison = analyse_logs(
+        paths, jobs=jobs, reader=kwargs, analysis=options, out_dir=out_dir,
+        plot_format=plot_format, on_done=report,
+    )  # fmt: skip
+    click.echo(comparison_table(comparison), nl=False)
+    texts = {}
+    if json_path:
+        texts[json_path] = comparison_json(comparison)
+    if csv_path:
+        texts[csv_path] = comparison_csv(comparison)
+    for path, text in texts.items():
+        with atomic_output(path) as tmp:
+            tmp.write_text(text, encoding="utf-8")
+    if plot_path:
+        from imuchar.plot.allan import save_figure
+        from imuchar.plot.compare import comparison_figure
+
+        fig = comparison_figure(comparison)
+        with atomic_output(plot_path) as tmp:
+            save_figure(fig, str(tmp), plot_path.rsplit(".", 1)[-1].lower())
+    if comparison.failed:
+        failed = len(comparison.failed)
+        raise InputError(
+            f"{failed} of {len(paths)} logs could not be analysed (see above); the others' "
+            "results are complete"
+        )
