@@ -38,6 +38,10 @@ def _register() -> None:
     cli.add_command(info.info)
     cli.add_command(simulate.simulate)
 
+    from imuchar.cli import drift
+
+    cli.add_command(drift.drift)
+
 
 _register()
 

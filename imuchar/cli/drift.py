@@ -1,0 +1,240 @@
+"""``imuchar drift``: the drift of a still strapdown IMU predicted from its noise spec."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import click
+
+from imuchar.errors import InputError
+
+if TYPE_CHECKING:
+    from imuchar.spec.model import ImuSpec
+
+PLOT_FORMATS = ("png", "svg", "pdf")
+
+# option -> (sensor, term, kind of figure, reads a floor: B = floor / FLICKER_FLOOR)
+_TERM_OPTIONS: dict[str, tuple[str, str, bool]] = {
+    "arw": ("gyro", "N", False),
+    "gyro_bias": ("gyro", "bias", False),
+    "bias_instability": ("gyro", "B", True),
+    "rrw": ("gyro", "K", False),
+    "vrw": ("accel", "N", False),
+    "accel_bias": ("accel", "bias", False),
+    "accel_bias_instability": ("accel", "B", True),
+    "accel_rrw": ("accel", "K", False),
+}
+
+
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def _duration(text: str, option: str) -> float:
+    from imuchar.cli.options import parse_duration
+
+    if text.strip().startswith("-"):
+        raise InputError(f"{option} {text}: a duration cannot be negative; give e.g. 60, 90s, 2h")
+    try:
+        return parse_duration(text)
+    except InputError as exc:
+        raise InputError(f"{option}: {exc}") from None
+
+
+def _check_output(path: str | None, plot: bool = False) -> None:
+    """Fail before the work, not after it, if an output cannot be written."""
+    from pathlib import Path
+
+    if path is None:
+        return
+    target = Path(path)
+    if plot and target.suffix.lower().lstrip(".") not in PLOT_FORMATS:
+        raise InputError(
+            f"cannot write plot {path}: unknown format {target.suffix or '(none)'}; "
+            f"use a name ending in {', '.join('.' + s for s in PLOT_FORMATS)}"
+        )
+    folder = target.parent
+    if not folder.is_dir():
+        raise InputError(f"cannot write {path}: folder {folder} does not exist; create it first")
+    if target.is_dir():
+        raise InputError(f"cannot write {path}: it is a folder; give a file name")
+
+
+def _build_spec(spec_path: str | None, preset: str | None, terms: dict[str, str | None]) -> ImuSpec:
+    """The spec: a file or a preset (or nothing), with the command line's terms over it."""
+    from dataclasses import replace
+
+    from imuchar.spec.files import load_spec
+    from imuchar.spec.model import FLICKER_FLOOR, ImuSpec
+    from imuchar.spec.presets import get_preset
+    from imuchar.spec.quantities import parse_quantity
+
+    if spec_path is not None and preset is not None:
+        raise InputError("give --spec or --preset, not both (the terms options adjust either)")
+    if spec_path is not None:
+        spec = load_spec(spec_path)
+    elif preset is not None:
+        spec = get_preset(preset)
+    else:
+        spec = ImuSpec()
+    given: list[str] = []
+    for option, text in terms.items():
+        if text is None:
+            continue
+        sensor, term, floor = _TERM_OPTIONS[option]
+        try:
+            value = parse_quantity(text, term, sensor)  # type: ignore[arg-type]
+        except InputError as exc:
+            raise InputError(f"{_flag(option)}: {exc}") from None
+        if floor:
+            value /= FLICKER_FLOOR
+        part = spec.gyro if sensor == "gyro" else spec.accel
+        part = replace(part.with_terms(**{term: value}), upper_bounds=part.upper_bounds - {term})
+        spec = replace(spec, gyro=part) if sensor == "gyro" else replace(spec, accel=part)
+        given.append(f"{_flag(option)} {text}")
+    if given:
+        spec = replace(spec, notes=(*spec.notes, f"from the command line: {', '.join(given)}"))
+    return spec
+
+
+@click.command()
+@click.option("--spec", "spec_path", metavar="FILE", help="JSON of imuchar allan or spec --json.")
+@click.option("--preset", metavar="NAME", help="A preset of imuchar spec (MTx, GG5300...).")
+@click.option("--arw", metavar="Q", help="Gyro white noise, e.g. '0.2 deg/sqrt(h)'.")
+@click.option("--gyro-bias", metavar="Q", help="Gyro bias, one sigma per axis, e.g. '10 deg/h'.")
+@click.option(
+    "--bias-instability",
+    metavar="Q",
+    help="Gyro bias instability: the Allan floor (a datasheet's bias stability), e.g. '5 deg/h'.",
+)
+@click.option("--rrw", metavar="Q", help="Gyro rate random walk, e.g. '50 deg/h/sqrt(h)'.")
+@click.option("--vrw", metavar="Q", help="Accel white noise, e.g. '0.05 m/s/sqrt(h)'.")
+@click.option("--accel-bias", metavar="Q", help="Accel bias, one sigma per axis, e.g. '5 mg'.")
+@click.option(
+    "--accel-bias-instability", metavar="Q", help="Accel bias instability (floor), e.g. '50 ug'."
+)
+@click.option("--accel-rrw", metavar="Q", help="Accel random walk, e.g. '4 ug/sqrt(s)'.")
+@click.option("--tilt", metavar="ANGLE", help="Initial tilt about x, e.g. '0.05 deg'.")
+@click.option(
+    "--duration",
+    "duration_text",
+    metavar="TIME",
+    default="60",
+    show_default=True,
+    help="Horizon: seconds (60) or 90s, 20m, 2h, 1h30m.",
+)
+@click.option(
+    "--rate",
+    "rate_hz",
+    type=float,
+    metavar="HZ",
+    help="Finest step's rate, Hz [default: the spec's, or 100].",
+)
+@click.option(
+    "--runs", type=int, default=1000, show_default=True, help="Monte Carlo runs (20 to 10000)."
+)
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of all the draws.")
+@click.option(
+    "--latitude", "latitude_deg", type=float, metavar="DEG", help="Include the Earth rate, deg."
+)
+@click.option(
+    "--floor-tau",
+    "floor_tau_text",
+    metavar="TIME",
+    help="Tau of the gyro's Allan floor (imuchar allan prints it) [default: the spec's, "
+    "else the horizon].",
+)
+@click.option("--accel-floor-tau", "accel_floor_tau_text", metavar="TIME", help="Same, accel.")
+@click.option("--include-bounds", is_flag=True, help="Propagate terms that are only upper bounds.")
+@click.option("--json", "json_path", metavar="PATH", help="Write imuchar.drift/1 JSON.")
+@click.option("--csv", "csv_path", metavar="PATH", help="Write the curves as CSV.")
+@click.option("--plot", "plot_path", metavar="PATH", help="Write the plot (.png, .svg or .pdf).")
+def drift(
+    spec_path: str | None,
+    preset: str | None,
+    tilt: str | None,
+    duration_text: str,
+    rate_hz: float | None,
+    runs: int,
+    seed: int,
+    latitude_deg: float | None,
+    floor_tau_text: str | None,
+    accel_floor_tau_text: str | None,
+    include_bounds: bool,
+    json_path: str | None,
+    csv_path: str | None,
+    plot_path: str | None,
+    **terms: Any,
+) -> None:
+    """Predict how attitude, velocity and position errors of a still IMU grow with time.
+
+    The errors come from a spec (--spec, --preset, or the terms, each a number with its unit),
+    propagated through the strapdown equations by Monte Carlo, each source alone and all
+    together, beside each source's closed-form law.  Prints the errors at 1, 10, 30, 60 s ...
+    up to the duration, with each source's share.
+    """
+    from imuchar.atomic import atomic_output
+    from imuchar.drift.predict import predict_drift
+    from imuchar.drift.report import curves_csv, format_table, to_json_text
+    from imuchar.records import Sensor
+    from imuchar.spec.quantities import parse_quantity
+
+    duration_s = _duration(duration_text, "--duration")
+    floor_tau: dict[Sensor, float] = {}
+    if floor_tau_text is not None:
+        floor_tau["gyro"] = _duration(floor_tau_text, "--floor-tau")
+    if accel_floor_tau_text is not None:
+        floor_tau["accel"] = _duration(accel_floor_tau_text, "--accel-floor-tau")
+    tilt_rad = 0.0
+    if tilt is not None:
+        try:
+            tilt_rad = parse_quantity(tilt, "angle")
+        except InputError as exc:
+            raise InputError(f"--tilt: {exc}") from None
+    for path in (json_path, csv_path):
+        _check_output(path)
+    _check_output(plot_path, plot=True)
+    spec = _build_spec(spec_path, preset, terms)
+
+    prediction = predict_drift(
+        spec,
+        duration_s=duration_s,
+        rate_hz=rate_hz,
+        runs=runs,
+        seed=seed,
+        tilt_rad=tilt_rad,
+        latitude_deg=latitude_deg,
+        include_bounds=include_bounds,
+        floor_tau_s=floor_tau or None,
+    )
+    if not prediction.sources:
+        hint = " (the upper bounds were left out: --include-bounds)" if prediction.left_out else ""
+        raise InputError(
+            f"no error source in {spec.source}{hint}; give --spec, --preset, a term such as "
+            "--arw '0.2 deg/sqrt(h)', or --tilt '0.05 deg'"
+        )
+    for term in prediction.left_out:
+        click.echo(
+            f"imuchar: warning: {term} is only an upper bound (not resolved) and is left out; "
+            "pass --include-bounds to propagate it",
+            err=True,
+        )
+    texts: dict[str, str] = {}
+    if json_path:
+        texts[json_path] = to_json_text(prediction)
+    if csv_path:
+        texts[csv_path] = curves_csv(prediction)
+    figure = None
+    if plot_path:
+        from imuchar.plot.drift import drift_figure
+
+        figure = drift_figure(prediction)
+    click.echo(format_table(prediction), nl=False)
+    for path, text in texts.items():
+        with atomic_output(path) as tmp:
+            tmp.write_text(text, encoding="utf-8")
+    if plot_path and figure is not None:
+        from imuchar.plot.drift import save_figure
+
+        with atomic_output(plot_path) as tmp:
+            save_figure(figure, str(tmp), plot_path.rsplit(".", 1)[-1].lower())

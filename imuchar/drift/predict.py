@@ -1,0 +1,495 @@
+"""The drift prediction: a Monte Carlo of the strapdown equations, and the laws beside it.
+
+Truth: a still IMU, body axes on the local-level axes (x, y horizontal, z up), so the true
+attitude is the identity, the true velocity and position zero, and the true measurements the
+Earth rate (with a latitude) and ``(0, 0, g)``.  The navigation computation integrates the
+measurements plus the synthesised errors from the true initial state (or the tilted one), so
+what it computes *is* the error.  Errors reported, at each time, over the runs:
+
+``attitude_deg``
+    The angle of the error rotation (all three axes, heading included), deg.
+``velocity_m_s``
+    The norm of the 3-D velocity error, m/s.
+``horizontal_m``
+    The norm of the 2-D horizontal position error, m.
+``vertical_m``
+    The absolute vertical position error, m.
+
+Each with its RMS over the runs and its 5th and 95th percentiles.  The Monte Carlo runs every
+source alone (``by_source``, and from it each source's share of the mean square) and all of
+them together (``curves``); the together runs reuse the draws of the alone runs, so that they
+differ only by what the sources do to each other.
+
+Steps: ``h = min(1 / rate_hz, duration / 100)`` for the first 100 steps, then growing by 1 % a
+step, so that each step is at most ``max(h, t / 100)``: about ``100 + 100 ln(duration / (100
+h))`` steps (570 for a minute at 100 Hz, 1120 for two hours, with the curve times).  The
+errors drawn over a step are the exact integrals of the error processes
+(:mod:`imuchar.drift.sources`), so the step sets only the integration error of the navigation
+equations: after n equal steps a gyro bias's position error is ``(1 + 1/(2 n^2))`` times its
+law (trapezoidal rule), so the curves start at the 10th step (0.5 %) and the checkpoints,
+from the 100th, are within 0.01 %.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Final, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from imuchar.drift import strapdown
+from imuchar.drift.laws import source_law
+from imuchar.drift.sources import (
+    ErrorProcess,
+    ErrorSource,
+    SourceName,
+    source_rng,
+    sources_from_spec,
+    tilt_note,
+)
+from imuchar.errors import InputError
+from imuchar.records import Sensor
+from imuchar.spec.model import ImuSpec
+from imuchar.units import DEG, STANDARD_GRAVITY
+
+FloatArray = npt.NDArray[np.float64]
+IntArray = npt.NDArray[np.int64]
+
+Quantity = Literal["attitude_deg", "velocity_m_s", "horizontal_m", "vertical_m"]
+QUANTITIES: Final[tuple[Quantity, ...]] = (
+    "attitude_deg", "velocity_m_s", "horizontal_m", "vertical_m",
+)  # fmt: skip
+
+CHECKPOINTS_S: Final[tuple[float, ...]] = (
+    1.0, 10.0, 30.0, 60.0, 120.0, 300.0, 600.0, 1800.0, 3600.0, 7200.0, 21600.0, 43200.0,
+    86400.0,
+)  # fmt: skip
+"""The times of the table, s, those up to the duration; the duration itself is always one."""
+
+DEFAULT_RATE_HZ: Final = 100.0
+"""The finest step's rate when neither the spec nor the caller gives one."""
+
+DEFAULT_RUNS: Final = 1000
+"""Monte Carlo runs: the 95th percentile of a norm is then known to 2.0 % (3-D, one sigma),
+2.3 % (2-D) or 3.0 % (1-D), the RMS to 1.3-2.2 % (:func:`sampling_errors`): two
+significant figures of the table are stable from seed to seed."""
+
+MIN_RUNS: Final = 20
+MAX_RUNS: Final = 10000
+STEP_FRACTION: Final = 0.01
+"""The largest step, as a fraction of the time reached."""
+POINTS_PER_DECADE: Final = 20
+"""Times of the curves per decade, between the first step and the duration."""
+
+SCHULER_NOTE_S: Final = 600.0
+
+
+@dataclass(frozen=True)
+class Curve:
+    """The statistics over the runs of one error, at each time.
+
+    Attributes
+    ----------
+    rms, p05, p95 : ndarray, shape (n,)
+        Root mean square, 5th and 95th percentiles over the runs, in the quantity's unit.
+    """
+
+    rms: FloatArray
+    p05: FloatArray
+    p95: FloatArray
+
+
+@dataclass(frozen=True)
+class DriftPrediction:
+    """The predicted drift of a still strapdown IMU (module docstring for the conventions).
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (n,)
+        The times of the curves, s (log-spaced, the checkpoints included; 0 excluded).
+    checkpoints_s : ndarray, shape (k,)
+        The times of the table, s; each is in ``t_s``.
+    curves : dict of Quantity to Curve
+        All sources together.
+    by_source : dict of SourceName to dict of Quantity to Curve
+        Each source alone.
+    analytic : dict of SourceName to dict of Quantity to ndarray or None
+        The closed-form RMS of each source alone (:mod:`imuchar.drift.laws`), in the same
+        units; ``None`` where the first-order law is zero but the error is not (a gyro
+        source's vertical error).
+    shares : dict of SourceName to dict of Quantity to ndarray
+        Each source's mean square over the sum of all sources' mean squares (the alone runs),
+        0..1; 0 where no source contributes.
+    sources : tuple of ErrorSource
+    spec : ImuSpec
+    duration_s, rate_hz : float
+        The horizon, s, and the rate of the finest step, Hz.
+    runs, seed : int
+    tilt_rad : float
+    latitude_deg : float or None
+        ``None``: no Earth rate.
+    n_steps : int
+        Integration steps taken.
+    gravity_m_s2 : float
+    notes : tuple of str
+        What a reader should know: the models chosen, what was left out.
+    left_out : tuple of str
+        Terms left out as upper bounds (``"gyro K"``).
+    """
+
+    t_s: FloatArray
+    checkpoints_s: FloatArray
+    curves: dict[Quantity, Curve]
+    by_source: dict[SourceName, dict[Quantity, Curve]]
+    analytic: dict[SourceName, dict[Quantity, FloatArray | None]]
+    shares: dict[SourceName, dict[Quantity, FloatArray]]
+    sources: tuple[ErrorSource, ...]
+    spec: ImuSpec
+    duration_s: float
+    rate_hz: float
+    runs: int
+    seed: int
+    tilt_rad: float
+    latitude_deg: float | None
+    n_steps: int
+    gravity_m_s2: float
+    notes: tuple[str, ...]
+    left_out: tuple[str, ...]
+
+    def index(self, t_s: float) -> int:
+        """The index in ``t_s`` of a time (one of the checkpoints, say)."""
+        matches = np.flatnonzero(np.isclose(self.t_s, t_s, rtol=1e-12, atol=0.0))
+        if matches.size == 0:
+            raise InputError(f"{t_s!r} s is not one of the prediction's times")
+        return int(matches[0])
+
+    def dominant(self, quantity: Quantity, t_s: float | None = None) -> SourceName | None:
+        """The source with the largest share of ``quantity`` at ``t_s`` (default: the end)."""
+        i = self.t_s.size - 1 if t_s is None else self.index(t_s)
+        best: SourceName | None = None
+        share = 0.0
+        for name, parts in self.shares.items():
+            if parts[quantity][i] > share:
+                best, share = name, float(parts[quantity][i])
+        return best
+
+
+@dataclass(frozen=True)
+class SamplingErrors:
+    """Relative one-sigma sampling errors of the Monte Carlo statistics of Gaussian errors.
+
+    Attributes
+    ----------
+    rms : dict of int to float
+        Of the RMS of the norm of 1, 2 or 3 i.i.d. zero-mean Gaussian axes:
+        ``1 / sqrt(2 m R)``.
+    p95 : dict of int to float
+        Of the 95th percentile of that norm: ``sqrt(0.05 0.95 / R) / (f(x95) x95)``, f the
+        chi density with m degrees of freedom.
+    """
+
+    rms: dict[int, float]
+    p95: dict[int, float]
+
+
+def sampling_errors(runs: int) -> SamplingErrors:
+    """The relative sampling errors of :class:`SamplingErrors` for ``runs`` runs.
+
+    Notes
+    -----
+    The mean square of R draws of a sum of m squared N(0, s^2) axes is s^2 chi^2_m / R,
+    relative sd ``sqrt(2 / (m R))``, so the RMS's is half of it.  A sample quantile p has
+    variance ``p (1 - p) / (R f(x_p)^2)`` (the asymptotic law of order statistics).
+    """
+    import scipy.stats
+
+    rms = {m: 1.0 / math.sqrt(2.0 * m * runs) for m in (1, 2, 3)}
+    p95 = {}
+    for m in (1, 2, 3):
+        x = float(scipy.stats.chi.ppf(0.95, m))
+        p95[m] = math.sqrt(0.05 * 0.95 / runs) / (float(scipy.stats.chi.pdf(x, m)) * x)
+    return SamplingErrors(rms, p95)
+
+
+def _real(value: object, name: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InputError(f"{name} must be a number; got {value!r}")
+    result = float(value)
+    if not math.isfinite(result):
+        raise InputError(f"{name} must be finite; got {result!r}")
+    return result
+
+
+def _integer(value: object, name: str) -> int:
+    if isinstance(value, bool):
+        raise InputError(f"{name} must be an integer; got {value!r}")
+    try:
+        return operator.index(value)  # type: ignore[arg-type]
+    except TypeError:
+        raise InputError(f"{name} must be an integer; got {value!r}") from None
+
+
+def time_grid(duration_s: float, rate_hz: float) -> FloatArray:
+    """The step times, s, from 0 to ``duration_s`` (module docstring); shape (n + 1,).
+
+    The curve times and the checkpoints (:func:`curve_times`) are among them.
+    """
+    dt = first_step(duration_s, rate_hz)
+    switch = dt / STEP_FRACTION
+    n_uniform = int(min(duration_s, switch) / dt + 1e-9)
+    parts: list[FloatArray] = [np.arange(n_uniform + 1, dtype=np.float64) * dt]
+    start = float(parts[0][-1])
+    if duration_s > start and start > 0.0:
+        count = math.ceil(math.log(duration_s / start) / math.log1p(STEP_FRACTION))
+        growth = np.arange(1, count + 1, dtype=np.float64)
+        parts.append(start * (1.0 + STEP_FRACTION) ** growth)
+    parts.append(curve_times(duration_s, rate_hz))
+    grid = np.unique(np.concatenate(parts))
+    result: FloatArray = grid[grid <= duration_s]
+    return result
+
+
+def first_step(duration_s: float, rate_hz: float) -> float:
+    """The first steps' length, s: ``min(1 / rate_hz, duration_s / 100)``."""
+    return min(1.0 / rate_hz, duration_s / 100.0)
+
+
+def checkpoints(duration_s: float) -> FloatArray:
+    """The table's times up to ``duration_s``, the duration included, s."""
+    times = [t for t in CHECKPOINTS_S if t < duration_s * (1.0 - 1e-12)]
+    return np.array([*times, duration_s], dtype=np.float64)
+
+
+def curve_times(duration_s: float, rate_hz: float) -> FloatArray:
+    """The times of the curves: log-spaced from the 10th step on, and the checkpoints, s."""
+    first = 10.0 * first_step(duration_s, rate_hz)
+    decades = math.log10(duration_s / first)
+    count = max(2, math.ceil(decades * POINTS_PER_DECADE) + 1)
+    spaced = np.geomspace(first, duration_s, count)
+    return np.unique(np.concatenate([spaced, checkpoints(duration_s)]))
+
+
+def _errors(state: strapdown.NavState, blocks: int, runs: int) -> dict[Quantity, FloatArray]:
+    """The four errors of every run, each shape (blocks, runs)."""
+    p = state.position_m
+    shape = (blocks, runs)
+    return {
+        "attitude_deg": (strapdown.rotation_angle(state.attitude) / DEG).reshape(shape),
+        "velocity_m_s": np.linalg.norm(state.velocity_m_s, axis=1).reshape(shape),
+        "horizontal_m": np.hypot(p[:, 0], p[:, 1]).reshape(shape),
+        "vertical_m": np.abs(p[:, 2]).reshape(shape),
+    }
+
+
+def predict_drift(
+    spec: ImuSpec,
+    *,
+    duration_s: float,
+    rate_hz: float | None = None,
+    runs: int = DEFAULT_RUNS,
+    seed: int = 0,
+    tilt_rad: float = 0.0,
+    latitude_deg: float | None = None,
+    include_bounds: bool = False,
+    floor_tau_s: Mapping[Sensor, float] | None = None,
+    gravity_m_s2: float = STANDARD_GRAVITY,
+) -> DriftPrediction:
+    """Predict the navigation errors of a still strapdown IMU from its noise spec.
+
+    Parameters
+    ----------
+    spec : ImuSpec
+        The terms bias, N, B, K of each sensor are propagated (``None`` or 0: absent); Q and
+        R are not (a note says so).
+    duration_s : float
+        The horizon, s; > 0.
+    rate_hz : float, optional
+        The finest step's rate, Hz (the first 100 steps are ``1 / rate_hz``).  Default: the
+        spec's rate, else 100 Hz.  The errors drawn are exact integrals over each step, so the
+        rate changes the result only by the integration error.
+    runs : int
+        Monte Carlo runs of each source alone and of all together, 20..10000.  Default 1000
+        (:data:`DEFAULT_RUNS`).
+    seed : int
+        Root of the randomness, >= 0; each source has its own stream.
+    tilt_rad : float
+        A deterministic initial attitude error, rad, about the navigation x axis.
+    latitude_deg : float, optional
+        Include the Earth rate at this latitude, deg (-90..90): the gyros sense it and the
+        navigation frame turns with it (and the Coriolis term acts), so that only the errors
+        drift.  Default: a non-rotating Earth.
+    include_bounds : bool
+        Propagate terms that are only upper bounds as values.  Default False (left out, noted).
+    floor_tau_s : mapping of sensor to float, optional
+        The tau of each sensor's Allan floor, s (see
+        :func:`~imuchar.drift.sources.sources_from_spec`).
+    gravity_m_s2 : float
+        g, m/s^2.
+
+    Returns
+    -------
+    DriftPrediction
+
+    Raises
+    ------
+    InputError
+        If a value is out of its range.
+
+    Examples
+    --------
+    Woodman's example: a 0.05 deg tilt, 30 s.
+
+    >>> from imuchar.spec.model import ImuSpec
+    >>> p = predict_drift(ImuSpec(), duration_s=30.0, tilt_rad=math.radians(0.05), runs=20)
+    >>> round(float(p.curves["horizontal_m"].rms[p.index(30.0)]), 2)
+    3.85
+    """
+    duration = _real(duration_s, "duration_s")
+    if duration <= 0.0:
+        raise InputError(f"duration {duration!r} s: a duration must be > 0, e.g. 60 s")
+    rate = _real(rate_hz if rate_hz is not None else (spec.rate_hz or DEFAULT_RATE_HZ), "rate")
+    if rate <= 0.0:
+        raise InputError(f"rate {rate!r} Hz: a rate must be > 0, e.g. 100 Hz")
+    n_runs = _integer(runs, "runs")
+    if not MIN_RUNS <= n_runs <= MAX_RUNS:
+        raise InputError(
+            f"runs {n_runs}: give {MIN_RUNS} to {MAX_RUNS} runs (a 95th percentile needs at "
+            f"least {MIN_RUNS}; {DEFAULT_RUNS} give it within about 3 %)"
+        )
+    root = _integer(seed, "seed")
+    if root < 0:
+        raise InputError(f"seed {root}: a seed must be an integer >= 0")
+    tilt = _real(tilt_rad, "tilt")
+    if abs(tilt) >= math.pi / 2.0:
+        raise InputError(f"tilt {tilt / DEG:.6g} deg: an initial tilt must be below 90 deg")
+    latitude = None if latitude_deg is None else _real(latitude_deg, "latitude")
+    if latitude is not None and abs(latitude) > 90.0:
+        raise InputError(f"latitude {latitude!r} deg: a latitude is between -90 and 90 deg")
+    g = _real(gravity_m_s2, "gravity")
+
+    chosen = sources_from_spec(
+        spec,
+        horizon_s=duration,
+        tilt_rad=tilt,
+        include_bounds=include_bounds,
+        floor_tau_s=floor_tau_s,
+    )
+    sources = chosen.sources
+    grid = time_grid(duration, rate)
+    times = curve_times(duration, rate)
+    report = np.searchsorted(grid, times)
+    if not np.array_equal(grid[report], times):  # pragma: no cover - curve_times is in grid
+        raise AssertionError("curve times missing from the step grid")
+
+    blocks = 1 + len(sources)  # 0: all together; 1 + i: source i alone
+    total = blocks * n_runs
+    initial = np.broadcast_to(np.eye(3), (blocks, n_runs, 3, 3)).copy()
+    processes: list[tuple[int, ErrorProcess]] = []
+    for i, source in enumerate(sources):
+        if source.process == "tilt":
+            tilted = strapdown.tilt_matrix(source.sigma)
+            initial[0] = tilted
+            initial[1 + i] = tilted
+        else:
+            processes.append((i, ErrorProcess(source, n_runs, source_rng(root, source.name))))
+    state = strapdown.NavState.start(initial.reshape(total, 3, 3))
+    earth = None if latitude is None else strapdown.earth_rate_n(latitude)
+
+    stats: dict[Quantity, FloatArray] = {q: np.empty((3, blocks, times.size)) for q in QUANTITIES}
+    column = 0
+    dtheta = np.empty((blocks, n_runs, 3))
+    dv = np.empty((blocks, n_runs, 3))
+    for k in range(1, grid.size):
+        dt = float(grid[k] - grid[k - 1])
+        dtheta[:] = 0.0 if earth is None else earth * dt  # the true increments of a still IMU
+        dv[:] = 0.0
+        dv[..., 2] = g * dt
+        for i, process in processes:
+            inc = process.increment(dt)
+            target = dtheta if process.source.sensor == "gyro" else dv
+            target[0] += inc
+            target[1 + i] += inc
+        strapdown.step(
+            state,
+            dtheta.reshape(total, 3),
+            dv.reshape(total, 3),
+            dt,
+            earth_rate=earth,
+            gravity_m_s2=g,
+        )
+        if column < report.size and k == report[column]:
+            for quantity, values in _errors(state, blocks, n_runs).items():
+                out = stats[quantity]
+                out[0, :, column] = np.sqrt(np.mean(values * values, axis=1))
+                out[1:, :, column] = np.percentile(values, [5.0, 95.0], axis=1)
+            column += 1
+
+    def curve(quantity: Quantity, block: int) -> Curve:
+        s = stats[quantity]
+        return Curve(s[0, block].copy(), s[1, block].copy(), s[2, block].copy())
+
+    curves = {q: curve(q, 0) for q in QUANTITIES}
+    by_source = {s.name: {q: curve(q, 1 + i) for q in QUANTITIES} for i, s in enumerate(sources)}
+    analytic: dict[SourceName, dict[Quantity, FloatArray | None]] = {}
+    for source in sources:
+        law = source_law(source, times, gravity_m_s2=g)
+        analytic[source.name] = {
+            "attitude_deg": law.attitude_rad / DEG,
+            "velocity_m_s": law.velocity_m_s,
+            "horizontal_m": law.horizontal_m,
+            "vertical_m": law.vertical_m,
+        }
+    shares: dict[SourceName, dict[Quantity, FloatArray]] = {s.name: {} for s in sources}
+    for quantity in QUANTITIES:
+        squares = {s.name: by_source[s.name][quantity].rms ** 2 for s in sources}
+        whole = np.sum(list(squares.values()), axis=0) if squares else np.zeros(times.size)
+        for name, square in squares.items():
+            shares[name][quantity] = np.divide(
+                square, whole, out=np.zeros_like(square), where=whole > 0.0
+            )
+
+    notes = [
+        "a still IMU on a local-level frame (x, y horizontal, z up), flat Earth"
+        + (
+            ", no Earth rate"
+            if latitude is None
+            else f", Earth rate at latitude {latitude:g} deg sensed and compensated"
+        )
+    ]
+    if tilt != 0.0:
+        notes.append(tilt_note(tilt, g))
+    if any(s.process == "bias" for s in sources):
+        notes.append("bias: a random constant per run and axis, N(0, bias^2)")
+    notes.extend(chosen.notes)
+    if duration > SCHULER_NOTE_S:
+        notes.append(
+            "no Schuler loop: beyond about 10 minutes an INS's horizontal errors oscillate "
+            "with the 84-minute Schuler period instead of growing; these are the errors of "
+            "integrating the IMU alone"
+        )
+    if not sources:
+        notes.append("no error source: the errors are the numerical floor of the integration")
+    return DriftPrediction(
+        t_s=times,
+        checkpoints_s=checkpoints(duration),
+        curves=curves,
+        by_source=by_source,
+        analytic=analytic,
+        shares=shares,
+        sources=sources,
+        spec=spec,
+        duration_s=duration,
+        rate_hz=rate,
+        runs=n_runs,
+        seed=root,
+        tilt_rad=tilt,
+        latitude_deg=latitude,
+        n_steps=grid.size - 1,
+        gravity_m_s2=g,
+        notes=tuple(notes),
+        left_out=chosen.left_out,
+    )

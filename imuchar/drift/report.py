@@ -1,0 +1,230 @@
+"""Renderings of a :class:`~imuchar.drift.predict.DriftPrediction`: table, JSON, CSV.
+
+``imuchar.drift/1``::
+
+    {"schema": "imuchar.drift/1",
+     "settings": {"duration_s", "rate_hz", "runs", "seed", "tilt_rad", "latitude_deg",
+                  "n_steps", "gravity_m_s2"},
+     "spec": {... imuchar.spec/1 ...},
+     "sources": [{"name", "title", "sensor", "process", "sigma", "correlation_time_s",
+                  "floor"}],
+     "t_s": [...], "checkpoints_s": [...],
+     "curves": {"attitude_deg", "velocity_m_s", "horizontal_m", "vertical_m":
+                {"rms": [...], "p05": [...], "p95": [...]}},
+     "by_source": {SOURCE: {QUANTITY: [rms...]}},
+     "by_source_p95": {SOURCE: {QUANTITY: [...]}},
+     "analytic": {SOURCE: {QUANTITY: [rms...] or null}},
+     "shares": {SOURCE: {QUANTITY: [0..1...]}},
+     "dominant": {QUANTITY: SOURCE or null},
+     "left_out": [...], "notes": [...]}
+
+SI units but for the attitude (deg); every curve is at the times ``t_s``.  ``curves`` are all
+the sources together, ``by_source`` each alone (RMS), ``analytic`` the closed-form RMS of each
+alone (``null`` where the first-order law is zero: a gyro source's vertical error).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any, Final
+
+import numpy as np
+
+from imuchar.drift.predict import QUANTITIES, DriftPrediction, Quantity, first_step
+from imuchar.drift.sources import SOURCE_TITLES
+from imuchar.spec.files import spec_to_json
+
+SCHEMA: Final = "imuchar.drift/1"
+
+_HEADINGS: Final[dict[Quantity, str]] = {
+    "attitude_deg": "attitude (deg)",
+    "velocity_m_s": "velocity (m/s)",
+    "horizontal_m": "horizontal (m)",
+    "vertical_m": "vertical (m)",
+}
+_SHORT: Final[dict[Quantity, str]] = {
+    "attitude_deg": "attitude",
+    "velocity_m_s": "velocity",
+    "horizontal_m": "horizontal",
+    "vertical_m": "vertical",
+}
+
+
+def _number(value: float) -> str:
+    """Three significant figures: ``3.85``, ``0.00856``, ``1.31e+05``."""
+    if value == 0.0:
+        return "0"
+    return f"{value:.3g}"
+
+
+def _share(value: float) -> str:
+    if value <= 0.0:
+        return "-"
+    if value < 0.005:
+        return "<1 %"
+    return f"{100.0 * value:.0f} %"
+
+
+def _time(value: float) -> str:
+    return f"{value:g}"
+
+
+def _through(name: str) -> str:
+    return " through tilt" if name.startswith("gyro") else ""
+
+
+def format_table(prediction: DriftPrediction) -> str:
+    """The text report: the errors at the checkpoints, the shares, the dominant source."""
+    p = prediction
+    lines = [
+        f"imuchar drift: {p.spec.source}; {_time(p.duration_s)} s; {p.runs} Monte Carlo runs "
+        f"(seed {p.seed}); {p.n_steps} steps, from {first_step(p.duration_s, p.rate_hz):g} s "
+        "up to 1 % of the time reached"
+    ]
+    lines += [f"  note: {note}" for note in p.notes]
+    lines.append("")
+    lines.append("errors of all the sources together: RMS and 95th percentile over the runs")
+    head = f"{'t (s)':>8} " + "".join(f"| {_HEADINGS[q]:^19} " for q in QUANTITIES)
+    lines.append(head)
+    lines.append(f"{'':>8} " + "".join(f"| {'rms':>9}{'p95':>10} " for _ in QUANTITIES))
+    rows = [p.index(t) for t in p.checkpoints_s]
+    for i in rows:
+        cells = "".join(
+            f"| {_number(float(p.curves[q].rms[i])):>9}{_number(float(p.curves[q].p95[i])):>10} "
+            for q in QUANTITIES
+        )
+        lines.append(f"{_time(float(p.t_s[i])):>8} {cells}")
+    if not p.sources:
+        return "\n".join(line.rstrip() for line in lines) + "\n"
+
+    width = max(len(SOURCE_TITLES[s.name]) for s in p.sources) + 2
+    lines.append("")
+    lines.append("share of the horizontal mean square, by source (each source alone)")
+    lines.append(
+        f"  {'source':<{width}}" + "".join(f"{_time(t) + ' s':>9}" for t in p.checkpoints_s)
+    )
+    for s in p.sources:
+        shares = p.shares[s.name]["horizontal_m"]
+        lines.append(
+            f"  {s.title:<{width}}" + "".join(f"{_share(float(shares[i])):>9}" for i in rows)
+        )
+
+    end = rows[-1]
+    lines.append("")
+    lines.append(
+        f"at {_time(p.duration_s)} s, each source alone: share of the mean square, and the "
+        "horizontal RMS beside its law"
+    )
+    lines.append(
+        f"  {'source':<{width}}"
+        + "".join(f"{_SHORT[q]:>11}" for q in QUANTITIES)
+        + f"{'horiz. (m)':>12}{'law (m)':>10}"
+    )
+    for s in p.sources:
+        cells = "".join(f"{_share(float(p.shares[s.name][q][end])):>11}" for q in QUANTITIES)
+        alone = float(p.by_source[s.name]["horizontal_m"].rms[end])
+        law = p.analytic[s.name]["horizontal_m"]
+        law_text = "-" if law is None else _number(float(law[end]))
+        lines.append(f"  {s.title:<{width}}{cells}{_number(alone):>12}{law_text:>10}")
+    lines.append("")
+    for q in ("horizontal_m", "attitude_deg"):
+        name = p.dominant(q)
+        if name is None:
+            continue
+        extra = _through(name) if q == "horizontal_m" else ""
+        share = float(p.shares[name][q][end])
+        lines.append(
+            f"dominant {_SHORT[q]} error at {_time(p.duration_s)} s: {SOURCE_TITLES[name]}"
+            f"{extra}, {100.0 * share:.0f} % of the mean square"
+        )
+    return "\n".join(line.rstrip() for line in lines) + "\n"
+
+
+def _floats(values: Any) -> list[float | None]:
+    return [None if not math.isfinite(v) else float(v) for v in np.asarray(values).tolist()]
+
+
+def to_json(prediction: DriftPrediction) -> dict[str, Any]:
+    """The ``imuchar.drift/1`` document (module docstring)."""
+    p = prediction
+    return {
+        "schema": SCHEMA,
+        "settings": {
+            "duration_s": p.duration_s,
+            "rate_hz": p.rate_hz,
+            "runs": p.runs,
+            "seed": p.seed,
+            "tilt_rad": p.tilt_rad,
+            "latitude_deg": p.latitude_deg,
+            "n_steps": p.n_steps,
+            "gravity_m_s2": p.gravity_m_s2,
+        },
+        "spec": spec_to_json(p.spec),
+        "sources": [
+            {
+                "name": s.name,
+                "title": s.title,
+                "sensor": s.sensor,
+                "process": s.process,
+                "sigma": s.sigma,
+                "correlation_time_s": s.correlation_time_s,
+                "floor": s.floor_s,
+            }
+            for s in p.sources
+        ],
+        "t_s": _floats(p.t_s),
+        "checkpoints_s": _floats(p.checkpoints_s),
+        "curves": {
+            q: {"rms": _floats(c.rms), "p05": _floats(c.p05), "p95": _floats(c.p95)}
+            for q, c in p.curves.items()
+        },
+        "by_source": {
+            name: {q: _floats(c.rms) for q, c in parts.items()}
+            for name, parts in p.by_source.items()
+        },
+        "by_source_p95": {
+            name: {q: _floats(c.p95) for q, c in parts.items()}
+            for name, parts in p.by_source.items()
+        },
+        "analytic": {
+            name: {q: None if law is None else _floats(law) for q, law in parts.items()}
+            for name, parts in p.analytic.items()
+        },
+        "shares": {
+            name: {q: _floats(v) for q, v in parts.items()} for name, parts in p.shares.items()
+        },
+        "dominant": {q: p.dominant(q) for q in QUANTITIES},
+        "left_out": list(p.left_out),
+        "notes": list(p.notes),
+    }
+
+
+def to_json_text(prediction: DriftPrediction) -> str:
+    """:func:`to_json` as text."""
+    return json.dumps(to_json(prediction), indent=1, allow_nan=False) + "\n"
+
+
+def curves_csv(prediction: DriftPrediction) -> str:
+    """The curves as CSV: one row per time.
+
+    Columns ``t_s``; ``<quantity>_rms``, ``_p05``, ``_p95`` (all sources together); then for
+    each source ``<source>_<quantity>_rms`` (alone), ``_law`` (empty where there is none) and
+    ``_share``.
+    """
+    p = prediction
+    columns: dict[str, Any] = {"t_s": p.t_s}
+    for q, c in p.curves.items():
+        columns[f"{q}_rms"] = c.rms
+        columns[f"{q}_p05"] = c.p05
+        columns[f"{q}_p95"] = c.p95
+    for s in p.sources:
+        for q in QUANTITIES:
+            columns[f"{s.name}_{q}_rms"] = p.by_source[s.name][q].rms
+            columns[f"{s.name}_{q}_law"] = p.analytic[s.name][q]
+            columns[f"{s.name}_{q}_share"] = p.shares[s.name][q]
+    lines = [",".join(columns)]
+    for i in range(p.t_s.size):
+        cells = ["" if v is None else repr(float(v[i])) for v in columns.values()]
+        lines.append(",".join(cells))
+    return "\n".join(lines) + "\n"
