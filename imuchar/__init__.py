@@ -23,6 +23,10 @@ _PUBLIC = {
     "NoiseModel": "imuchar.simulate",
     "simulate": "imuchar.simulate",
     "ImucharError": "imuchar.errors",
+    "predict_drift": "imuchar.drift.predict",
+    "DriftPrediction": "imuchar.drift.predict",
+    "analyse_log": "imuchar.analysis",
+    "analyse_logs": "imuchar.compare",
 }
 
 __all__ = ["__version__", *sorted(_PUBLIC)]
