@@ -18,6 +18,7 @@ from imuchar.analysis import ChannelAnalysis, LogAnalysis
 from imuchar.errors import InputError
 from imuchar.fit import TERM_NAMES
 from imuchar.records import SENSORS, Sensor, SensorSeries
+from imuchar.spec.kalibr import KALIBR_KEYS, KalibrEntry, format_kalibr
 from imuchar.units import DATASHEET, SI_LABEL, TERM_TITLES
 
 SCHEMA = "imuchar.allan/1"
@@ -155,17 +156,9 @@ def _worst(
 def kalibr_bounds(analysis: LogAnalysis) -> tuple[str, ...]:
     """The imu.yaml keys that :func:`kalibr_yaml` fills with upper bounds, not fitted values."""
     return tuple(
-        key for (sensor, term), key in _KALIBR_KEYS.items()
+        key for (sensor, term), key in KALIBR_KEYS.items()
         if not _worst(analysis, sensor, term)[2]
     )  # fmt: skip
-
-
-_KALIBR_KEYS: dict[tuple[Sensor, str], str] = {
-    ("gyro", "N"): "gyroscope_noise_density",
-    ("gyro", "K"): "gyroscope_random_walk",
-    ("accel", "N"): "accelerometer_noise_density",
-    ("accel", "K"): "accelerometer_random_walk",
-}
 
 
 def kalibr_yaml(analysis: LogAnalysis, rostopic: str = "/imu0") -> str:
@@ -186,18 +179,10 @@ def kalibr_yaml(analysis: LogAnalysis, rostopic: str = "/imu0") -> str:
                 f"the log has no {sensor} channels; Kalibr's imu.yaml needs both sensors"
             )
     rate = analysis.sensor_channels("gyro")[0].curve.rate_hz
-    lines = [
-        f"# Kalibr IMU noise model, made by imuchar {__version__} from {analysis.log.source.path}",
-        "# continuous-time values: noise density N, random walk K (IEEE 952), worst axis",
-    ]
-    body = [f"rostopic: {rostopic}", f"update_rate: {rate:.6g}"]
-    for (sensor, term), key in _KALIBR_KEYS.items():
-        value, name, resolved = _worst(analysis, sensor, term)
-        unit = SI_LABEL[sensor][term]
-        how = "" if resolved else "; not resolved on any axis: the largest value the curve allows"
-        lines.append(f"# {key}: {unit}, from {name}{how}")
-        body.append(f"{key}: {value:.6e}")
-    return "\n".join(lines + body) + "\n"
+    entries = {
+        (sensor, term): KalibrEntry(*_worst(analysis, sensor, term)) for sensor, term in KALIBR_KEYS
+    }
+    return format_kalibr(entries, rate, analysis.log.source.path, rostopic, how="worst axis")
 
 
 def _fmt(value: float | None, sigma: float | None, factor: float) -> str:

@@ -42,6 +42,11 @@ def _register() -> None:
 
     cli.add_command(drift.drift)
 
+    from imuchar.cli import psd, spec
+
+    cli.add_command(psd.psd)
+    cli.add_command(spec.spec)
+
 
 _register()
 

@@ -3,4 +3,11 @@
 An :class:`~imuchar.spec.model.ImuSpec` holds the IEEE 952 terms of a gyro and an
 accelerometer in SI units; it comes from a preset, from the command line (quantities parsed
 with pint), or from a JSON file written by ``imuchar allan --json`` or ``imuchar spec --json``.
+
+- ``model``: the records; ``quantities``: text with units to SI (pint); ``presets``;
+  ``files``: ``imuchar.spec/1`` and ``imuchar.allan/1`` documents.
+- ``conversions``: every white-noise form (random walk, noise density, PSD one- and
+  two-sided, per-sample sigma) and every term in every datasheet unit.
+- ``datasheet``: a spec from datasheet figures over a preset or a file; ``kalibr``: the
+  ``imu.yaml`` writer shared with ``imuchar allan``; ``render`` and ``psd_report``: text.
 """

@@ -55,57 +55,94 @@ def _value(path: str, where: str, value: Any) -> float | None:
 def _from_spec(path: str, doc: dict[str, Any]) -> ImuSpec:
     sensors: dict[Sensor, SensorSpec] = {}
     bounds = doc.get("upper_bounds") or {}
+    if not isinstance(bounds, dict):
+        raise InputError(f'{path}: \'upper_bounds\' must be an object, e.g. {{"gyro": ["K"]}}')
     for sensor in SENSORS:
         part = doc.get(sensor) or {}
         if not isinstance(part, dict):
             raise InputError(f"{path}: '{sensor}' must be an object of terms")
         unknown = set(part) - set(SPEC_TERMS)
+        bounded = bounds.get(sensor) or []
+        if not isinstance(bounded, list):
+            raise InputError(f"{path}: upper_bounds.{sensor} must be a list of terms")
+        unknown |= {str(t) for t in bounded} - set(SPEC_TERMS)
         if unknown:
             raise InputError(
                 f"{path}: unknown {sensor} term(s) {', '.join(sorted(unknown))}; "
                 f"the terms are {', '.join(SPEC_TERMS)}"
             )
         terms = {t: _value(path, f"{sensor}.{t}", part.get(t)) for t in SPEC_TERMS}
-        sensors[sensor] = SensorSpec(
-            sensor, upper_bounds=frozenset(bounds.get(sensor, ())), **terms
-        )
+        try:
+            sensors[sensor] = SensorSpec(
+                sensor, upper_bounds=frozenset(str(t) for t in bounded), origins=(), **terms
+            )
+        except InputError as exc:
+            raise InputError(f"{path}: {exc}") from exc
     rate = _value(path, "rate_hz", doc.get("rate_hz"))
-    return ImuSpec(
-        gyro=sensors["gyro"], accel=sensors["accel"], rate_hz=rate, source=path,
-        notes=tuple(str(n) for n in doc.get("notes", ())),
-    )  # fmt: skip
+    notes = doc.get("notes") or []
+    try:
+        return ImuSpec(
+            gyro=sensors["gyro"], accel=sensors["accel"], rate_hz=rate, source=path,
+            notes=tuple(str(n) for n in (notes if isinstance(notes, list) else [notes])),
+        )  # fmt: skip
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from exc
 
 
 def _from_allan(path: str, doc: dict[str, Any]) -> ImuSpec:
     """Each sensor's worst resolved axis per term; the largest bound where no axis resolves it."""
     channels = doc.get("channels") or []
+    if not isinstance(channels, list) or not all(isinstance(c, dict) for c in channels):
+        raise InputError(f"{path}: 'channels' must be a list of objects, as imuchar allan writes")
     sensors: dict[Sensor, SensorSpec] = {}
     notes: list[str] = []
     for sensor in SENSORS:
         mine = [c for c in channels if c.get("sensor") == sensor]
         terms: dict[str, float | None] = {}
         bounded: set[str] = set()
+        origins: list[tuple[str, str]] = []
         for term in ("Q", "N", "B", "K", "R"):
-            fitted = [v for c in mine if (v := c.get("terms", {}).get(term)) is not None]
-            if fitted:
-                terms[term] = max(fitted)
-                continue
-            limits = [
-                b for c in mine
-                if (b := c.get("not_resolved", {}).get(term, {}).get("upper_bound")) is not None
+            where = f"{sensor} {term}"
+            fitted = [
+                (v, str(c.get("name", sensor))) for c in mine
+                if (v := _value(path, where, (c.get("terms") or {}).get(term))) is not None
             ]  # fmt: skip
-            terms[term] = max(limits) if limits else None
-            if limits:
-                bounded.add(term)
-        sensors[sensor] = SensorSpec(sensor, upper_bounds=frozenset(bounded), **terms)
+            if not fitted:
+                fitted = [
+                    (b, str(c.get("name", sensor))) for c in mine
+                    if (b := _value(path, where, _bound(c, term))) is not None
+                ]  # fmt: skip
+                if fitted:
+                    bounded.add(term)
+            if fitted:
+                value, name = max(fitted, key=lambda f: f[0])
+                terms[term] = value
+                origins.append((term, name))
+            else:
+                terms[term] = None
+        try:
+            sensors[sensor] = SensorSpec(
+                sensor, upper_bounds=frozenset(bounded), origins=tuple(origins), **terms
+            )
+        except InputError as exc:
+            raise InputError(f"{path}: {exc}") from exc
         if bounded:
             notes.append(f"{sensor} {', '.join(sorted(bounded))}: upper bounds (not resolved)")
-    rate = (doc.get("source") or {}).get("rate_hz")
-    return ImuSpec(
-        gyro=sensors["gyro"], accel=sensors["accel"],
-        rate_hz=_value(path, "source.rate_hz", rate), source=path,
-        notes=("worst axis of each sensor, from imuchar allan", *notes),
-    )  # fmt: skip
+    source = doc.get("source") or {}
+    rate = source.get("rate_hz") if isinstance(source, dict) else None
+    try:
+        return ImuSpec(
+            gyro=sensors["gyro"], accel=sensors["accel"],
+            rate_hz=_value(path, "source.rate_hz", rate), source=path,
+            notes=("worst axis of each sensor, from imuchar allan", *notes),
+        )  # fmt: skip
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from exc
+
+
+def _bound(channel: dict[str, Any], term: str) -> Any:
+    entry = (channel.get("not_resolved") or {}).get(term) or {}
+    return entry.get("upper_bound") if isinstance(entry, dict) else None
 
 
 def load_spec(path: str | Path) -> ImuSpec:

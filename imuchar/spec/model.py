@@ -40,6 +40,9 @@ class SensorSpec:
         Constant (turn-on) bias, one sigma per axis: rad/s or m/s^2.
     upper_bounds : frozenset of str
         Terms whose value is an upper bound (the fit did not resolve them), not an estimate.
+    origins : tuple of (str, str)
+        ``(term, origin)`` pairs saying where a value came from (``("N", "gyro_y")``, the
+        axis of an ``imuchar allan`` result); informative only, not compared.
     """
 
     sensor: Sensor
@@ -50,6 +53,7 @@ class SensorSpec:
     R: float | None = None
     bias: float | None = None
     upper_bounds: frozenset[str] = field(default_factory=frozenset)
+    origins: tuple[tuple[str, str], ...] = field(default=(), compare=False)
 
     def __post_init__(self) -> None:
         for term in SPEC_TERMS:
@@ -63,6 +67,10 @@ class SensorSpec:
         """The term's SI value, or ``None``."""
         value: float | None = getattr(self, term)
         return value
+
+    def origin(self, term: str) -> str | None:
+        """Where the term's value came from (:attr:`origins`), or ``None``."""
+        return dict(self.origins).get(term)
 
     @property
     def floor(self) -> float | None:

@@ -109,12 +109,24 @@ def registry() -> pint.UnitRegistry[Any]:
 _SQRT = re.compile(r"sqrt\(([^()]*)\)")
 _ROOT_TOKEN = re.compile(r"√\s*([A-Za-z_]+)")
 _GRAVITY = re.compile(r"(?<![A-Za-z_])([unm]?)g(?![A-Za-z_0-9])")
+# Datasheet shorthands: rt(h), rt-Hz, rtHz for a square root; dph and dps for deg/h, deg/s.
+_RT_CALL = re.compile(r"(?<![A-Za-z_])rt\s*\(")
+_RT_TOKEN = re.compile(r"(?<![A-Za-z_])rt\s*-?\s*(Hz|hr|h|s|sec)(?![A-Za-z_0-9])")
+_SHORT_RATE = {"dph": "(deg/h)", "dps": "(deg/s)"}
+_SHORT = re.compile(r"(?<![A-Za-z_])(dph|dps)(?![A-Za-z_0-9])")
 
 
 def normalise(text: str) -> str:
-    """Datasheet spelling to pint syntax: ``sqrt(h)`` -> ``(h)**0.5``, ``ug`` -> ``ug_0``."""
+    """Datasheet spelling to pint syntax: ``sqrt(h)`` -> ``(h)**0.5``, ``ug`` -> ``ug_0``.
+
+    Also ``√h``, ``rt(h)``, ``rt-Hz``, ``rtHz`` (square roots), ``dph``, ``dps`` (deg/h,
+    deg/s), ``µ`` and ``²``.
+    """
     out = text.strip().replace("µ", "u").replace("μ", "u").replace("^", "**")
-    out = out.replace("√(", "sqrt(")
+    out = out.replace("²", "**2").replace("√(", "sqrt(")
+    out = _RT_CALL.sub("sqrt(", out)
+    out = _RT_TOKEN.sub(r"sqrt(\1)", out)
+    out = _SHORT.sub(lambda m: _SHORT_RATE[m.group(1)], out)
     out = _ROOT_TOKEN.sub(r"sqrt(\1)", out)
     while True:
         new = _SQRT.sub(r"(\1)**0.5", out)
@@ -124,7 +136,14 @@ def normalise(text: str) -> str:
     return _GRAVITY.sub(r"\1g_0", out)
 
 
+_LEADING_NUMBER = re.compile(r"\s*[-+]?(?:\d|\.\d)")
+
+
 def _quantity(text: str) -> pint.Quantity[Any]:
+    if not _LEADING_NUMBER.match(text):
+        raise InputError(
+            f"{text!r} has no number; write a number and a unit, e.g. '0.2 deg/sqrt(h)'"
+        )
     ureg = registry()
     try:
         q: pint.Quantity[Any] = ureg.Quantity(normalise(text))
