@@ -80,13 +80,6 @@ it and checks it on a simulated series with :func:`imuchar.allan_deviation`."""
 GM_PEAK_TAU: Final = 1.89261783292502
 """Where that peak is: tau / T, T the correlation time."""
 
-# The floor taus of the presets' Allan figures, until SensorSpec carries them: the lecture's
-# Xsens MTx table, worst axis (the one the preset takes), gyro z (0.012 deg/s at 270 s) and
-# accelerometer x (3.0e-4 m/s^2 at 670 s).
-_PRESET_FLOOR_TAU_S: Final[dict[str, dict[Sensor, float]]] = {
-    "preset MTx": {"gyro": 270.0, "accel": 670.0},
-}
-
 
 @dataclass(frozen=True)
 class ErrorSource:
@@ -188,12 +181,9 @@ def _floor_tau(
         if not (math.isfinite(value) and value > 0.0):
             raise InputError(f"floor tau {value!r} s: it must be a time > 0, e.g. 270 s")
         return value, "as given"
-    carried = getattr(spec.sensor(sensor), "floor_tau_s", None)
-    if isinstance(carried, int | float) and math.isfinite(carried) and carried > 0.0:
-        return float(carried), "the spec's floor tau"
-    preset = _PRESET_FLOOR_TAU_S.get(spec.source, {})
-    if sensor in preset:
-        return preset[sensor], "the Allan table of the lecture notes"
+    carried = spec.sensor(sensor).floor_tau_s
+    if carried is not None:
+        return float(carried), f"the floor tau of {spec.source}"
     return horizon_s, "the horizon, as no floor tau is known; set it with --floor-tau"
 
 

@@ -34,6 +34,7 @@ def spec_to_json(spec: ImuSpec) -> dict[str, Any]:
     for sensor in SENSORS:
         s = spec.sensor(sensor)
         doc[sensor] = {term: _num(s.value(term)) for term in SPEC_TERMS}
+        doc[sensor]["floor_tau_s"] = _num(s.floor_tau_s)
     doc["upper_bounds"] = {s: sorted(spec.sensor(s).upper_bounds) for s in SENSORS}
     doc["notes"] = list(spec.notes)
     return doc
@@ -61,7 +62,7 @@ def _from_spec(path: str, doc: dict[str, Any]) -> ImuSpec:
         part = doc.get(sensor) or {}
         if not isinstance(part, dict):
             raise InputError(f"{path}: '{sensor}' must be an object of terms")
-        unknown = set(part) - set(SPEC_TERMS)
+        unknown = set(part) - set(SPEC_TERMS) - {"floor_tau_s"}
         bounded = bounds.get(sensor) or []
         if not isinstance(bounded, list):
             raise InputError(f"{path}: upper_bounds.{sensor} must be a list of terms")
@@ -74,8 +75,10 @@ def _from_spec(path: str, doc: dict[str, Any]) -> ImuSpec:
         terms = {t: _value(path, f"{sensor}.{t}", part.get(t)) for t in SPEC_TERMS}
         try:
             sensors[sensor] = SensorSpec(
-                sensor, upper_bounds=frozenset(str(t) for t in bounded), origins=(), **terms
-            )
+                sensor, upper_bounds=frozenset(str(t) for t in bounded), origins=(),
+                floor_tau_s=_value(path, f"{sensor}.floor_tau_s", part.get("floor_tau_s")),
+                **terms,
+            )  # fmt: skip
         except InputError as exc:
             raise InputError(f"{path}: {exc}") from exc
     rate = _value(path, "rate_hz", doc.get("rate_hz"))
@@ -120,10 +123,18 @@ def _from_allan(path: str, doc: dict[str, Any]) -> ImuSpec:
                 origins.append((term, name))
             else:
                 terms[term] = None
+        b_axis = dict(origins).get("B")
+        floor_tau = None
+        if b_axis is not None and "B" not in bounded:
+            chosen: dict[str, Any] = next((c for c in mine if str(c.get("name")) == b_axis), {})
+            floor_tau = _value(
+                path, f"{b_axis} floor_tau_s", (chosen.get("terms") or {}).get("floor_tau_s")
+            )
         try:
             sensors[sensor] = SensorSpec(
-                sensor, upper_bounds=frozenset(bounded), origins=tuple(origins), **terms
-            )
+                sensor, upper_bounds=frozenset(bounded), origins=tuple(origins),
+                floor_tau_s=floor_tau, **terms,
+            )  # fmt: skip
         except InputError as exc:
             raise InputError(f"{path}: {exc}") from exc
         if bounded:

@@ -43,6 +43,9 @@ class SensorSpec:
     origins : tuple of (str, str)
         ``(term, origin)`` pairs saying where a value came from (``("N", "gyro_y")``, the
         axis of an ``imuchar allan`` result); informative only, not compared.
+    floor_tau_s : float or None
+        The tau of the Allan floor that ``B`` was read at, s (where the source gives it); the
+        drift prediction uses it as the bias instability's time scale.
     """
 
     sensor: Sensor
@@ -54,8 +57,12 @@ class SensorSpec:
     bias: float | None = None
     upper_bounds: frozenset[str] = field(default_factory=frozenset)
     origins: tuple[tuple[str, str], ...] = field(default=(), compare=False)
+    floor_tau_s: float | None = None
 
     def __post_init__(self) -> None:
+        tau = self.floor_tau_s
+        if tau is not None and not (math.isfinite(tau) and tau > 0.0):
+            raise InputError(f"{self.sensor} floor tau {tau!r} s: it must be a time > 0")
         for term in SPEC_TERMS:
             value = getattr(self, term)
             if value is not None and not (math.isfinite(value) and value >= 0.0):

@@ -47,12 +47,14 @@ PRESETS: dict[str, ImuSpec] = {
             # ARW 0.075-0.079 deg/sqrt(s) = 4.6-4.8 deg/sqrt(h); floor 0.009-0.012 deg/s.
             N=0.079 * DEG,
             B=0.012 * DEG / FLICKER_FLOOR,
+            floor_tau_s=270.0,  # the z axis's floor, the worst
         ),
         accel=SensorSpec(
             "accel",
             # VRW 0.0011-0.0020 m/s/sqrt(s) = 0.066-0.12 m/s/sqrt(h); floor 2.6-3.0e-4 m/s^2.
             N=0.0020,
             B=3.0e-4 / FLICKER_FLOOR,
+            floor_tau_s=670.0,  # the x axis's floor, the worst
         ),
         rate_hz=100.0,
         source="preset MTx",

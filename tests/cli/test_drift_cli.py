@@ -52,7 +52,7 @@ def test_mtx_preset_for_60_s() -> None:
     rms = float(_row(result.stdout, "60")[4])
     assert 100.0 <= rms <= 150.0
     assert "dominant horizontal error at 60 s: gyro white noise (N) through tilt" in result.stdout
-    assert "270 s (the Allan table of the lecture notes)" in result.stdout
+    assert "270 s (the floor tau of preset MTx)" in result.stdout
 
 
 def test_terms_on_the_command_line_reach_the_sources(tmp_path: Path) -> None:

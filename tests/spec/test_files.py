@@ -32,7 +32,7 @@ def test_round_trip(tmp_path: Path) -> None:
     assert back.rate_hz == 200.0 and back.notes == ("a note",) and back.source == str(path)
     doc = json.loads(path.read_text())
     assert doc["schema"] == "imuchar.spec/1"
-    assert set(doc["gyro"]) == set(doc["accel"]) == {"Q", "N", "B", "K", "R", "bias"}
+    assert set(doc["gyro"]) == set(doc["accel"]) == {"Q", "N", "B", "K", "R", "bias", "floor_tau_s"}
     assert doc["gyro"]["R"] is None and doc["upper_bounds"] == {"gyro": ["K"], "accel": []}
     assert spec_to_json(spec)["rate_hz"] == 200.0
 
@@ -58,8 +58,12 @@ def test_allan_json_takes_the_worst_resolved_axis_else_the_largest_bound(tmp_pat
             _channel("accel_z", "accel", {"N": 1e-3}, {"K": 8e-5}),
         ],
     }
+    for i, tau in enumerate([100.0, 200.0, 300.0]):  # each gyro axis's floor tau
+        doc["channels"][i]["terms"]["floor_tau_s"] = tau  # type: ignore[index]
     spec = load_spec(_write(tmp_path / "a.json", doc))
     g, a = spec.gyro, spec.accel
+    assert g.floor_tau_s == 300.0  # the floor tau of gyro_z, the axis B was taken from
+    assert a.floor_tau_s is None  # B is only a bound there
     # By hand: the largest fitted value per term; K fitted on gyro_z alone wins over the
     # (larger) bounds of x and y, because a resolved value is preferred to a bound.
     assert (g.N, g.B, g.K) == (1.3e-4, 4e-5, 1e-6)
