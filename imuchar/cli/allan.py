@@ -7,10 +7,9 @@ from typing import Any
 import click
 
 from imuchar.allan.names import ESTIMATORS
+from imuchar.cli.options import PLOT_FORMATS, check_output
 from imuchar.cli.reader_options import reader_kwargs, reader_options
 from imuchar.errors import InputError
-
-PLOT_FORMATS = ("png", "svg", "pdf")
 
 
 def parse_taus(text: str) -> Any:
@@ -30,25 +29,6 @@ def parse_taus(text: str) -> Any:
     if not values or any(v <= 0 for v in values):
         raise InputError(f"--taus {text!r}: taus must be positive seconds, such as 0.1,1,10")
     return values
-
-
-def _check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> None:
-    """Fail before the work, not after it, if an output cannot be written."""
-    from pathlib import Path
-
-    if path is None:
-        return
-    target = Path(path)
-    if suffixes is not None and target.suffix.lower().lstrip(".") not in suffixes:
-        raise InputError(
-            f"cannot write plot {path}: unknown format {target.suffix or '(none)'}; "
-            f"use a name ending in {', '.join('.' + s for s in suffixes)}"
-        )
-    folder = target.parent
-    if not folder.is_dir():
-        raise InputError(f"cannot write {path}: folder {folder} does not exist; create it first")
-    if target.is_dir():
-        raise InputError(f"cannot write {path}: it is a folder; give a file name")
 
 
 @click.command()
@@ -160,8 +140,8 @@ def allan(
     from imuchar.io import read_log
 
     for path in (json_path, csv_path, kalibr_path):
-        _check_output(path)
-    _check_output(plot_path, PLOT_FORMATS)
+        check_output(path)
+    check_output(plot_path, PLOT_FORMATS)
     data = read_log(log, **reader_kwargs(reader))
 
     from imuchar.analysis import analyse_log
@@ -232,8 +212,8 @@ def _many(
     )
 
     for path in (json_path, csv_path):
-        _check_output(path)
-    _check_output(plot_path, PLOT_FORMATS)
+        check_output(path)
+    check_output(plot_path, PLOT_FORMATS)
     if out_dir is not None and not Path(out_dir).is_dir():
         raise InputError(f"--out-dir {out_dir}: no such folder; create it first")
     kwargs = reader_kwargs(reader)

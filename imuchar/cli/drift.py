@@ -6,12 +6,12 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from imuchar.cli.options import PLOT_FORMATS, check_output
 from imuchar.errors import InputError
 
 if TYPE_CHECKING:
     from imuchar.spec.model import ImuSpec
 
-PLOT_FORMATS = ("png", "svg", "pdf")
 
 # option -> (sensor, term, kind of figure, reads a floor: B = floor / FLICKER_FLOOR)
 _TERM_OPTIONS: dict[str, tuple[str, str, bool]] = {
@@ -39,25 +39,6 @@ def _duration(text: str, option: str) -> float:
         return parse_duration(text)
     except InputError as exc:
         raise InputError(f"{option}: {exc}") from None
-
-
-def _check_output(path: str | None, plot: bool = False) -> None:
-    """Fail before the work, not after it, if an output cannot be written."""
-    from pathlib import Path
-
-    if path is None:
-        return
-    target = Path(path)
-    if plot and target.suffix.lower().lstrip(".") not in PLOT_FORMATS:
-        raise InputError(
-            f"cannot write plot {path}: unknown format {target.suffix or '(none)'}; "
-            f"use a name ending in {', '.join('.' + s for s in PLOT_FORMATS)}"
-        )
-    folder = target.parent
-    if not folder.is_dir():
-        raise InputError(f"cannot write {path}: folder {folder} does not exist; create it first")
-    if target.is_dir():
-        raise InputError(f"cannot write {path}: it is a folder; give a file name")
 
 
 def _build_spec(spec_path: str | None, preset: str | None, terms: dict[str, str | None]) -> ImuSpec:
@@ -192,8 +173,8 @@ def drift(
         except InputError as exc:
             raise InputError(f"--tilt: {exc}") from None
     for path in (json_path, csv_path):
-        _check_output(path)
-    _check_output(plot_path, plot=True)
+        check_output(path)
+    check_output(plot_path, PLOT_FORMATS)
     spec = _build_spec(spec_path, preset, terms)
 
     prediction = predict_drift(

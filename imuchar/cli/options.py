@@ -10,6 +10,32 @@ import click
 
 from imuchar.errors import InputError
 
+#: The plot formats every command writes.
+PLOT_FORMATS = ("png", "svg", "pdf")
+
+
+def check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> None:
+    """Fail before the work, not after it, if an output cannot be written.
+
+    ``suffixes`` are the formats the output may have (e.g. :data:`PLOT_FORMATS`).
+    """
+    from pathlib import Path
+
+    if path is None:
+        return
+    target = Path(path)
+    if suffixes is not None and target.suffix.lower().lstrip(".") not in suffixes:
+        raise InputError(
+            f"cannot write plot {path}: unknown format {target.suffix or '(none)'}; "
+            f"use a name ending in {', '.join('.' + s for s in suffixes)}"
+        )
+    folder = target.parent
+    if not folder.is_dir():
+        raise InputError(f"cannot write {path}: folder {folder} does not exist; create it first")
+    if target.is_dir():
+        raise InputError(f"cannot write {path}: it is a folder; give a file name")
+
+
 _SECONDS_PER: dict[str, float] = {
     "s": 1.0,
     "sec": 1.0,

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from imuchar.cli.allan import PLOT_FORMATS, _check_output
+from imuchar.cli.options import PLOT_FORMATS, check_output
 from imuchar.cli.reader_options import reader_kwargs, reader_options
 
 if TYPE_CHECKING:
@@ -87,8 +87,8 @@ def psd(
     from imuchar.atomic import atomic_output
 
     for path in (json_path, csv_path):
-        _check_output(path)
-    _check_output(plot_path, PLOT_FORMATS)
+        check_output(path)
+    check_output(plot_path, PLOT_FORMATS)
     spectra = spectra_of(log, reader, segment_length, flatness, not no_allan)
     echo_spectra(spectra)
     if json_path or csv_path:

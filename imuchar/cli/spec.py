@@ -7,8 +7,7 @@ from typing import Any
 
 import click
 
-from imuchar.cli.allan import _check_output
-from imuchar.cli.options import DURATION
+from imuchar.cli.options import DURATION, check_output
 from imuchar.cli.psd import echo_spectra, spectra_of, spectrum_options
 from imuchar.cli.reader_options import reader_options
 from imuchar.errors import InputError
@@ -104,7 +103,7 @@ def spec(
         click.echo(format_presets(), nl=False)
         return
     for path in (json_path, kalibr_path):
-        _check_output(path)
+        check_output(path)
     given = [o for o, v in figures.items() if v is not None]
     if from_psd is not None and Path(from_psd).exists():
         extra = given + [
