@@ -182,10 +182,7 @@ def analyse_log(
         for axis, name in enumerate(series.channel_names)
     ]  # fmt: skip
     for series in log.sensors:
-        for axis, name in enumerate(series.channel_names):
-            clipped = clipping(name, series.data[:, axis], series.unit)
-            if clipped:
-                warnings.append(clipped)
+        warnings += clipping(series)
     for ch in channels:
         rate = ch.curve.rate_hz
         line = None if ch.spikes is None else spike_warning(ch.spikes, rate, ch.spikes_removed)

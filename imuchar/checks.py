@@ -32,8 +32,9 @@ SPIKE_SIGMAS = 12.0
 #: this many robust sigmas from the median.
 CLIP_SIGMAS = 6.0
 #: At most this many points estimate a robust sigma (a strided subsample: the median of
-#: absolute deviations needs no more, and it keeps the checks cheap on long logs).
-_SIGMA_POINTS = 1 << 16
+#: absolute deviations of 16,384 points is within about 1 % of the whole's, which the
+#: thresholds do not need, and it keeps the checks cheap on long logs).
+_SIGMA_POINTS = 1 << 14
 
 
 @dataclass(frozen=True)
@@ -57,7 +58,7 @@ class Spikes:
 def robust_sigma(values: FloatArray) -> float:
     """1.4826 times the median absolute deviation (the sigma of Gaussian values).
 
-    On a strided subsample of at most 65,536 points; falls back to the scaled mean absolute
+    On a strided subsample of at most 16,384 points; falls back to the scaled mean absolute
     deviation when more than half the values are equal (coarsely quantized data).
     """
     step = max(1, values.size // _SIGMA_POINTS)
@@ -98,14 +99,19 @@ def find_spikes(name: str, y: FloatArray, sigmas: float = SPIKE_SIGMAS) -> Spike
     empty = Spikes(name, np.zeros(0, np.int64), np.zeros(0))
     if y.size < 5:
         return empty
-    d = y[1:-1] - 0.5 * (y[:-2] + y[2:])
-    sigma = robust_sigma(d)
+    y = np.ascontiguousarray(y)
+    a = np.add(y[:-2], y[2:])  # then |y[i] - (y[i-1] + y[i+1]) / 2|, in place
+    np.multiply(a, -0.5, out=a)
+    np.add(a, y[1:-1], out=a)
+    np.abs(a, out=a)
+    sigma = 1.4826 * float(np.median(a[:: max(1, a.size // _SIGMA_POINTS)]))  # |d|'s median
+    if not sigma > 0.0:
+        sigma = 1.2533 * float(np.mean(a))
     if not sigma > 0.0:
         return empty
-    big = np.flatnonzero(np.abs(d) > sigmas * sigma)
+    big = np.flatnonzero(a > sigmas * sigma)
     if big.size == 0:
         return empty
-    a = np.abs(d)
     left = np.where(big > 0, a[np.maximum(big - 1, 0)], 0.0)
     right = np.where(big < a.size - 1, a[np.minimum(big + 1, a.size - 1)], 0.0)
     peak = big[(a[big] >= 1.5 * left) & (a[big] >= 1.5 * right)]
@@ -120,28 +126,35 @@ def remove_spikes(y: FloatArray, index: npt.NDArray[np.int64]) -> FloatArray:
     return out
 
 
-def clipping(name: str, y: FloatArray, unit: str) -> str | None:
-    """A warning if the channel sits at its extreme in a run of samples (a saturated sensor)."""
-    if y.size < 100:
-        return None
-    sigma = robust_sigma(y)
-    if not sigma > 0.0:
-        return None
-    centre = float(np.median(y[:: max(1, y.size // _SIGMA_POINTS)]))
-    lines = []
-    for label, value in (("maximum", float(y.max())), ("minimum", float(y.min()))):
-        if abs(value - centre) <= CLIP_SIGMAS * sigma:
+def clipping(series: SensorSeries) -> list[str]:
+    """A warning per axis that sits at its extreme in a run of samples (a saturated sensor)."""
+    data = series.data
+    if data.shape[0] < 100:
+        return []
+    # per column: numpy's reduction along axis 0 of an (n, 3) array is 5x slower
+    highs = [float(data[:, k].max()) for k in range(data.shape[1])]
+    lows = [float(data[:, k].min()) for k in range(data.shape[1])]
+    rows = _rows(series)
+    out = []
+    for k, name in enumerate(series.channel_names):
+        sigma = robust_sigma(rows[:, k])
+        if not sigma > 0.0:
             continue
-        count = int(np.count_nonzero(y == value))
-        if count >= 3:
-            lines.append(f"{count} samples at its {label} {value:.6g} {unit}")
-    if not lines:
-        return None
-    return (
-        f"{name}: {' and '.join(lines)}, far outside its noise: the sensor saturated (clipped "
-        "at its range)?  The Allan terms are biased where it did; use a stiller record or a "
-        "larger range"
-    )
+        centre = float(np.median(rows[:, k]))
+        lines = []
+        for label, value in (("maximum", float(highs[k])), ("minimum", float(lows[k]))):
+            if abs(value - centre) <= CLIP_SIGMAS * sigma:
+                continue
+            count = int(np.count_nonzero(data[:, k] == value))
+            if count >= 3:
+                lines.append(f"{count} samples at its {label} {value:.6g} {series.unit}")
+        if lines:
+            out.append(
+                f"{name}: {' and '.join(lines)}, far outside its noise: the sensor saturated "
+                "(clipped at its range)?  The Allan terms are biased where it did; use a "
+                "stiller record or a larger range"
+            )
+    return out
 
 
 def unit_warnings(log: ImuLog) -> list[str]:
@@ -154,10 +167,16 @@ def unit_warnings(log: ImuLog) -> list[str]:
     return out
 
 
+def _rows(series: SensorSeries) -> FloatArray:
+    """At most about 16,384 evenly strided rows: enough for a plausibility check."""
+    return series.data[:: max(1, series.data.shape[0] // _SIGMA_POINTS)]
+
+
 def _gyro_units(series: SensorSeries) -> list[str]:
-    mean = series.data.mean(axis=0)
+    rows = _rows(series)
+    mean = rows.mean(axis=0)
     worst = int(np.argmax(np.abs(mean)))
-    std = np.array([robust_sigma(series.data[:, k]) for k in range(series.data.shape[1])])
+    std = np.array([robust_sigma(rows[:, k]) for k in range(rows.shape[1])])
     if abs(mean[worst]) > GYRO_MEAN_LIMIT:
         what = f"{series.channel_names[worst]} averages {mean[worst]:.4g} rad/s"
     elif float(np.max(std)) > GYRO_STD_LIMIT:
@@ -173,7 +192,7 @@ def _gyro_units(series: SensorSeries) -> list[str]:
 
 
 def _accel_units(series: SensorSeries) -> list[str]:
-    norm = float(np.linalg.norm(series.data.mean(axis=0)))
+    norm = float(np.linalg.norm(_rows(series).mean(axis=0)))
     g = STANDARD_GRAVITY
     if abs(norm - g) <= GRAVITY_TOLERANCE * g:
         return []

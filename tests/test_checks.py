@@ -10,6 +10,8 @@ import pytest
 from imuchar import allan_deviation
 from imuchar.analysis import analyse_log
 from imuchar.checks import clipping, find_spikes, remove_spikes, robust_sigma, unit_warnings
+from imuchar.io.timing import analyse_time
+from imuchar.records import SensorSeries
 from imuchar.simulate import NoiseModel, simulate
 
 
@@ -57,15 +59,22 @@ def test_removing_spikes_restores_the_short_tau_deviation() -> None:
     assert c == pytest.approx(a, rel=0.01)
 
 
+def _series(column: np.ndarray) -> SensorSeries:
+    n = column.size
+    data = np.column_stack([column, np.zeros(n), np.zeros(n)])
+    timing = analyse_time(np.arange(n) / 100.0).timing
+    return SensorSeries("accel", np.arange(n) / 100.0, data, timing)
+
+
 def test_clipping_is_reported_and_plain_noise_is_not() -> None:
     rng = np.random.default_rng(4)
     y = rng.normal(0.0, 0.01, 50_000)
-    assert clipping("accel_x", y, "m/s^2") is None
+    assert clipping(_series(y)) == []
     q = np.round(y / 0.004) * 0.004  # quantized: its extremes repeat, but inside the noise
-    assert clipping("accel_x", q, "m/s^2") is None
+    assert clipping(_series(q)) == []
     y[20_000:20_030] = 19.6  # a knock that pinned the axis at its 2 g range
-    line = clipping("accel_x", y, "m/s^2")
-    assert line is not None and "30 samples at its maximum 19.6 m/s^2" in line
+    lines = clipping(_series(y))
+    assert len(lines) == 1 and "accel_x: 30 samples at its maximum 19.6 m/s^2" in lines[0]
 
 
 def _still(gyro_scale: float = 1.0, accel_scale: float = 1.0, gravity: bool = True):  # type: ignore[no-untyped-def]
