@@ -145,7 +145,6 @@ def allan(
     data = read_log(log, **reader_kwargs(reader))
 
     from imuchar.analysis import analyse_log
-    from imuchar.atomic import atomic_output
     from imuchar.report import (
         curves_csv,
         format_table,
@@ -178,13 +177,26 @@ def allan(
     for warning in analysis.warnings:
         click.echo(f"imuchar: warning: {warning}", err=True)
     click.echo(format_table(analysis), nl=False)
+
+    def figure() -> Any:
+        from imuchar.plot.allan import allan_figure
+
+        return allan_figure(analysis)
+
+    _write(texts, plot_path, figure)
+
+
+def _write(texts: dict[str, str], plot_path: str | None, figure: Any) -> None:
+    """Each text to its file, then the plot that ``figure()`` draws: every one atomically."""
+    from imuchar.atomic import atomic_output
+
     for path, text in texts.items():
         with atomic_output(path) as tmp:
             tmp.write_text(text, encoding="utf-8")
     if plot_path:
-        from imuchar.plot.allan import allan_figure, save_figure
+        from imuchar.plot.allan import save_figure
 
-        fig = allan_figure(analysis)
+        fig = figure()
         with atomic_output(plot_path) as tmp:
             save_figure(fig, str(tmp), plot_path.rsplit(".", 1)[-1].lower())
 
@@ -202,7 +214,6 @@ def _many(
     """Several logs: each analysed on its own, then the comparison table and files."""
     from pathlib import Path
 
-    from imuchar.atomic import atomic_output
     from imuchar.compare import (
         LogSummary,
         analyse_logs,
@@ -239,16 +250,13 @@ def _many(
         texts[json_path] = comparison_json(comparison)
     if csv_path:
         texts[csv_path] = comparison_csv(comparison)
-    for path, text in texts.items():
-        with atomic_output(path) as tmp:
-            tmp.write_text(text, encoding="utf-8")
-    if plot_path:
-        from imuchar.plot.allan import save_figure
+
+    def figure() -> Any:
         from imuchar.plot.compare import comparison_figure
 
-        fig = comparison_figure(comparison)
-        with atomic_output(plot_path) as tmp:
-            save_figure(fig, str(tmp), plot_path.rsplit(".", 1)[-1].lower())
+        return comparison_figure(comparison)
+
+    _write(texts, plot_path, figure)
     if comparison.failed:
         failed = len(comparison.failed)
         raise InputError(
