@@ -5,7 +5,9 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from imuchar.errors import LogFormatError
@@ -64,19 +66,60 @@ def read_parquet(
             f"{label}: not a readable Parquet file ({exc}); check that the file is complete"
         ) from exc
     selection = select_columns(names, label, opts)
-    try:
-        table = parquet.read(columns=selection.columns)
-    except (pa.ArrowException, OSError) as exc:
-        raise LogFormatError(
-            f"{label}: cannot read the columns {', '.join(selection.columns)} ({exc}); check "
-            "that the file is complete"
-        ) from exc
     columns: dict[str, pd.Series] = {}
     for name in selection.columns:
-        column = table.column(name)
-        if pa.types.is_timestamp(column.type) or pa.types.is_duration(column.type):
-            if name == selection.time:  # the type's unit overrides names and options
-                opts = replace(opts, time_unit=str(column.type.unit))
-            column = column.cast(pa.int64())
-        columns[name] = column.to_pandas()
+        field = parquet.schema_arrow.field(name)
+        if field.name == selection.time and (
+            pa.types.is_timestamp(field.type) or pa.types.is_duration(field.type)
+        ):  # the type's unit overrides names and options
+            opts = replace(opts, time_unit=str(field.type.unit))
+        columns[name] = _read_column(parquet, name, label)
     return build_log(label, "parquet", columns, selection, opts, [], unterminated=False)
+
+
+def _read_column(parquet: Any, name: str, label: str) -> pd.Series:
+    """One column, row group by row group into one preallocated array.
+
+    Arrow holds one row group of one column at a time, so the peak is the numpy arrays
+    plus a row group, not the table twice (Arrow's and pandas'); Arrow's memory pool keeps
+    what it frees, so a whole table read first would stay resident.  Integer, timestamp and
+    duration columns without nulls stay int64 (time stamps in ns must not round); other
+    numeric columns become float64 with NaN for nulls; anything else is read whole, for
+    the table builder to coerce and report.
+    """
+    import pyarrow as pa
+
+    index = parquet.schema_arrow.get_field_index(name)
+    kind = parquet.schema_arrow.field(name).type
+    meta = parquet.metadata
+    nulls = sum(
+        (meta.row_group(g).column(index).statistics or _NoStats()).null_count or 0
+        for g in range(meta.num_row_groups)
+    )
+    integral = (
+        pa.types.is_integer(kind) or pa.types.is_timestamp(kind) or pa.types.is_duration(kind)
+    )
+    try:
+        if not (integral or pa.types.is_floating(kind)):
+            return parquet.read(columns=[name]).column(0).to_pandas()
+        dtype = np.int64 if integral and nulls == 0 else np.float64
+        out = np.empty(meta.num_rows, dtype=dtype)
+        at = 0
+        for g in range(meta.num_row_groups):
+            chunk = parquet.read_row_group(g, columns=[name]).column(0)
+            if integral:
+                chunk = chunk.cast(pa.int64())
+            values = chunk.to_numpy()
+            out[at : at + values.size] = values
+            at += values.size
+    except (pa.ArrowException, OSError) as exc:
+        raise LogFormatError(
+            f"{label}: cannot read the column {name} ({exc}); check that the file is complete"
+        ) from exc
+    return pd.Series(out[:at], copy=False)
+
+
+class _NoStats:
+    """Statistics of a column chunk that has none: count no nulls (the read finds them)."""
+
+    null_count = 0
