@@ -42,9 +42,10 @@ IntArray = npt.NDArray[np.int64]
 # has a standard error of about 1/sqrt(n), 0.18 at n = 30, below the rounding margin of
 # 0.25 in delta (p = -2 (delta + d) moves by one integer per 0.5 in delta).
 #: The lag-1 autocorrelation is estimated from at most this many averages (the first ones):
-#: its standard error is then about 0.001, far inside the method's 0.25 rounding margin, and
-#: a 10^8-sample record costs no more to identify than a 10^6-sample one.
-MAX_AVERAGES: Final = 1 << 20
+#: its standard error is then about 0.004, far inside the method's 0.25 rounding margin, and
+#: a 10^8-sample record costs no more to identify than a 10^5-sample one (on a 1-hour 200 Hz
+#: log, 2^16 instead of 2^20 takes the six axes' identification from 0.20 to 0.13 s of CPU).
+MAX_AVERAGES: Final = 1 << 16
 MIN_AVERAGES: Final = 30
 
 # The alpha range over which each estimator converges and its EDF is defined: Greenhall &
