@@ -106,7 +106,7 @@ def analyse_channel(
     outliers: OutlierPolicy = "keep",
 ) -> ChannelAnalysis:
     """Curve and terms of one column of ``series`` (gaps and spikes handled as asked)."""
-    y = series.data[:, axis]
+    y = np.ascontiguousarray(series.data[:, axis])  # one copy, then every pass is unit-stride
     rate = series.timing.rate_hz
     spikes = find_spikes(name, y)
     if outliers == "remove" and spikes.index.size:
