@@ -13,7 +13,7 @@ from imuchar.errors import InputError
 from imuchar.io.messages import IMU, VECTOR3_STAMPED
 from imuchar.records import ImuLog
 
-__all__ = ["Clock", "MessageStream", "plan_streams", "stamps_ns"]
+__all__ = ["Clock", "MessageStream", "cdr_payload", "plan_streams", "ros1_rows", "stamps_ns"]
 
 _I64 = npt.NDArray[np.int64]
 
@@ -154,3 +154,103 @@ def plan_streams(
             f"cannot write {target}: gyro_topic and accel_topic are the same; give two topics"
         )
     return streams
+
+
+# --------------------------------------------------------------------------------------------
+# Message layouts, built with numpy for every message at once (each writer checks its first
+# message against rosbags' serializer).
+
+#: The frame_id every writer puts in the headers.
+FRAME_ID = "imu"
+
+_ROS1_HEADER = [
+    ("seq", "<u4"),
+    ("sec", "<u4"),
+    ("nsec", "<u4"),
+    ("frame_len", "<u4"),
+    ("frame", f"S{len(FRAME_ID)}"),
+]
+ROS1_IMU = np.dtype(
+    [
+        *_ROS1_HEADER,
+        ("orientation", "<f8", (4,)),
+        ("orientation_covariance", "<f8", (9,)),
+        ("angular_velocity", "<f8", (3,)),
+        ("angular_velocity_covariance", "<f8", (9,)),
+        ("linear_acceleration", "<f8", (3,)),
+        ("linear_acceleration_covariance", "<f8", (9,)),
+    ]
+)
+"""A ROS 1 ``sensor_msgs/Imu`` message as a structured row (no padding in ROS 1)."""
+ROS1_VECTOR3 = np.dtype([*_ROS1_HEADER, ("vector", "<f8", (3,))])
+"""A ROS 1 ``geometry_msgs/Vector3Stamped`` message as a structured row."""
+
+
+def ros1_rows(stream: MessageStream) -> npt.NDArray[np.void]:
+    """The stream's messages as ROS 1 rows (:data:`ROS1_IMU` or :data:`ROS1_VECTOR3`).
+
+    An Imu message has the identity orientation with covariance[0] = -1 (unknown), and a
+    sensor the log lacks gets covariance[0] = -1 too, as the message definition says.
+    """
+    ns = stream.stamp_ns
+    rows = np.zeros(ns.size, ROS1_IMU if stream.msgtype == IMU else ROS1_VECTOR3)
+    rows["seq"] = np.arange(ns.size) % 2**32
+    rows["sec"], rows["nsec"] = np.divmod(ns, 1_000_000_000)
+    rows["frame_len"], rows["frame"] = len(FRAME_ID), FRAME_ID.encode()
+    if stream.msgtype == IMU:
+        rows["orientation"][:, 3] = 1.0
+        rows["orientation_covariance"][:, 0] = -1.0
+        for field, data in stream.vectors.items():
+            if data is None:
+                rows[f"{field}_covariance"][:, 0] = -1.0
+            else:
+                rows[field] = data
+    else:
+        rows["vector"] = stream.vectors["vector"]
+    return rows
+
+
+def _imu_values(
+    vectors: dict[str, npt.NDArray[np.float64] | None], n: int
+) -> npt.NDArray[np.float64]:
+    """The 37 float64 fields of sensor_msgs/Imu after its header, shape (n, 37)."""
+    values = np.zeros((n, 37))
+    values[:, 3] = 1.0  # orientation: identity quaternion, and unknown:
+    values[:, 4] = -1.0  # orientation_covariance[0] = -1
+    for field, at in (("angular_velocity", 13), ("linear_acceleration", 25)):
+        data = vectors[field]
+        if data is None:
+            values[:, at + 3] = -1.0  # this sensor is absent: its covariance[0] = -1
+        else:
+            values[:, at : at + 3] = data
+    return values
+
+
+def cdr_payload(stream: MessageStream) -> tuple[bytes, int]:
+    """The stream's messages in ROS 2 CDR (little-endian), back to back, and their size.
+
+    A header (stamp, frame_id) followed by the float64 fields; alignment counts from after
+    the 4-byte encapsulation header.  The content is that of :func:`ros1_rows`.
+    """
+    if stream.msgtype == IMU:
+        values = _imu_values(stream.vectors, stream.stamp_ns.size)
+    else:
+        values = np.asarray(stream.vectors["vector"], dtype=np.float64)
+    frame = FRAME_ID.encode() + b"\x00"
+    start = 4 + -(-(12 + len(frame)) // 8) * 8
+    k = values.shape[1]
+    layout = np.dtype(
+        {
+            "names": ["encapsulation", "sec", "nanosec", "length", "frame_id", "values"],
+            "formats": ["<u4", "<i4", "<u4", "<u4", f"S{len(frame)}", ("<f8", (k,))],
+            "offsets": [0, 4, 8, 12, 16, start],
+            "itemsize": start + 8 * k,
+        }
+    )
+    records = np.zeros(stream.stamp_ns.size, dtype=layout)
+    records["encapsulation"] = 0x0100  # bytes 00 01 00 00: CDR, little-endian
+    records["sec"], records["nanosec"] = np.divmod(stream.stamp_ns, 1_000_000_000)
+    records["length"] = len(frame)
+    records["frame_id"] = frame
+    records["values"] = values
+    return records.tobytes(), layout.itemsize

@@ -4,14 +4,21 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import BinaryIO, Literal
+from typing import Any, BinaryIO, Literal
 
 import numpy as np
 
 from imuchar.atomic import atomic_output
 from imuchar.errors import InputError, OutputError
 from imuchar.io.messages import IMU, VECTOR3_STAMPED, MessageEncoding
-from imuchar.io.streams import Clock, MessageStream, plan_streams
+from imuchar.io.streams import (
+    FRAME_ID,
+    Clock,
+    MessageStream,
+    cdr_payload,
+    plan_streams,
+    ros1_rows,
+)
 from imuchar.records import ImuLog
 
 __all__ = ["COMPRESSIONS", "Compression", "write_mcap"]
@@ -102,6 +109,45 @@ def write_mcap(
     return target
 
 
+def _payload(stream: MessageStream, ros1: bool) -> tuple[bytes, int]:
+    """The stream's messages serialized back to back, and the size of each."""
+    if ros1:
+        rows = ros1_rows(stream)
+        return rows.tobytes(), rows.dtype.itemsize
+    return cdr_payload(stream)
+
+
+def _message(store: Any, stream: MessageStream, i: int, ros1: bool) -> Any:
+    """Message ``i`` of a stream as a rosbags object (the reference for the numpy layout)."""
+    types = store.types
+    vector3 = types["geometry_msgs/msg/Vector3"]
+    ns = int(stream.stamp_ns[i])
+    stamp = types["builtin_interfaces/msg/Time"](ns // 1_000_000_000, ns % 1_000_000_000)
+    header_type = types["std_msgs/msg/Header"]
+    header = header_type(i, stamp, FRAME_ID) if ros1 else header_type(stamp, FRAME_ID)
+    values = {
+        f: vector3(*(v[i].tolist() if v is not None else (0.0, 0.0, 0.0)))
+        for f, v in stream.vectors.items()
+    }
+    if stream.msgtype != IMU:
+        return types[VECTOR3_STAMPED](header, values["vector"])
+    covariance = {f: np.zeros(9) for f in ("angular_velocity", "linear_acceleration")}
+    for f, v in stream.vectors.items():
+        if v is None:
+            covariance[f][0] = -1.0
+    unknown = np.zeros(9)
+    unknown[0] = -1.0
+    return types[IMU](
+        header,
+        types["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0),
+        unknown,
+        values["angular_velocity"],
+        covariance["angular_velocity"],
+        values["linear_acceleration"],
+        covariance["linear_acceleration"],
+    )
+
+
 def _write_streams(
     out: BinaryIO, streams: list[MessageStream], encoding: str, compression: Compression, chunk: int
 ) -> None:
@@ -111,9 +157,6 @@ def _write_streams(
     ros1 = encoding == "ros1"
     store = get_typestore(Stores.ROS1_NOETIC if ros1 else Stores.ROS2_HUMBLE)
     serialize = store.serialize_ros1 if ros1 else store.serialize_cdr
-    types = store.types
-    stamp_type, header_type = types["builtin_interfaces/msg/Time"], types["std_msgs/msg/Header"]
-    vector3 = types["geometry_msgs/msg/Vector3"]
     codes = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
     writer = Writer(out, chunk_size=chunk, compression=codes[compression])
     writer.start(profile="ros1" if ros1 else "ros2", library="imuchar")
@@ -124,46 +167,23 @@ def _write_streams(
         schema = writer.register_schema(name, "ros1msg" if ros1 else "ros2msg", definition.encode())
         metadata = {"md5sum": md5} if ros1 else {}
         channels.append(writer.register_channel(stream.topic, encoding, schema, metadata))
-    unknown = np.zeros(9)
-    unknown[0] = -1.0
-    known, zero = np.zeros(9), [0.0, 0.0, 0.0]
+    # Every message serialized at once with numpy; the first checked against rosbags'.
+    payloads = [_payload(stream, ros1) for stream in streams]
+    for stream, (payload, size) in zip(streams, payloads, strict=True):
+        if stream.stamp_ns.size:
+            reference = bytes(serialize(_message(store, stream, 0, ros1), stream.msgtype))
+            if bytes(payload[:size]) != reference:
+                raise AssertionError(f"the numpy layout of {stream.msgtype} is not rosbags'")
     # Messages go out in receive order: the running maximum of each stream's stamps, so that
     # stamps written out of order (or repeated) stay as they were, as a driver would log them.
     received = [np.maximum.accumulate(s.stamp_ns) for s in streams]
     order = np.argsort(np.concatenate(received), kind="stable")
     which = np.concatenate([np.full(s.stamp_ns.size, k) for k, s in enumerate(streams)])
     index = np.concatenate([np.arange(s.stamp_ns.size) for s in streams])
-    rows = {
-        k: {f: (v.tolist() if v is not None else None) for f, v in s.vectors.items()}
-        for k, s in enumerate(streams)
-    }
-    for k, i in zip(which[order].tolist(), index[order].tolist(), strict=True):
-        stream = streams[k]
-        ns = int(stream.stamp_ns[i])
-        stamp = stamp_type(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-        header = (
-            header_type(seq=i, stamp=stamp, frame_id="imu")
-            if ros1
-            else header_type(stamp=stamp, frame_id="imu")
-        )
-        values = {f: vector3(*(r[i] if r is not None else zero)) for f, r in rows[k].items()}
-        if stream.msgtype == IMU:
-            message = types[IMU](
-                header=header,
-                orientation=types["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 0.0),
-                orientation_covariance=unknown,
-                angular_velocity=values["angular_velocity"],
-                angular_velocity_covariance=(
-                    unknown if rows[k]["angular_velocity"] is None else known
-                ),
-                linear_acceleration=values["linear_acceleration"],
-                linear_acceleration_covariance=(
-                    unknown if rows[k]["linear_acceleration"] is None else known
-                ),
-            )
-        else:
-            message = types[VECTOR3_STAMPED](header=header, vector=values["vector"])
-        log_ns = int(received[k][i]) + 1_000_000
-        data = bytes(serialize(message, stream.msgtype))
-        writer.add_message(channels[k], log_ns, data, log_ns, i)
+    log_ns = (np.concatenate(received) + 1_000_000)[order].tolist()
+    views = [memoryview(p) for p, _ in payloads]
+    sizes = [size for _, size in payloads]
+    for t, k, i in zip(log_ns, which[order].tolist(), index[order].tolist(), strict=True):
+        at = i * sizes[k]
+        writer.add_message(channels[k], t, views[k][at : at + sizes[k]], t, i)
     writer.finish()  # type: ignore[no-untyped-call]

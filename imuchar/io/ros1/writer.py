@@ -13,7 +13,7 @@ from imuchar.atomic import atomic_output
 from imuchar.errors import InputError, OutputError
 from imuchar.io.messages import IMU, VECTOR3_STAMPED
 from imuchar.io.ros1.records import COMPRESSIONS, Compression
-from imuchar.io.streams import Clock, plan_streams
+from imuchar.io.streams import Clock, plan_streams, ros1_rows
 from imuchar.records import ImuLog
 
 if TYPE_CHECKING:
@@ -21,25 +21,6 @@ if TYPE_CHECKING:
 
 __all__ = ["write_ros1_bag"]
 
-_HEADER_ROW = [
-    ("seq", "<u4"),
-    ("sec", "<u4"),
-    ("nsec", "<u4"),
-    ("frame_len", "<u4"),
-    ("frame", "S3"),
-]
-_IMU_ROW = np.dtype(
-    [
-        *_HEADER_ROW,
-        ("orientation", "<f8", (4,)),
-        ("orientation_covariance", "<f8", (9,)),
-        ("angular_velocity", "<f8", (3,)),
-        ("angular_velocity_covariance", "<f8", (9,)),
-        ("linear_acceleration", "<f8", (3,)),
-        ("linear_acceleration_covariance", "<f8", (9,)),
-    ]
-)
-_VECTOR3_ROW = np.dtype([*_HEADER_ROW, ("vector", "<f8", (3,))])
 _LOG_DELAY_NS = 1_000_000
 #: ROS 1 time: unsigned 32-bit seconds, for the stamps and the record times 1 ms after them.
 _ROS1_TIME = Clock("ROS 1 time", 2**32 * 1_000_000_000 - _LOG_DELAY_NS)
@@ -157,28 +138,8 @@ def _streams(
     for stream in plan_streams(
         log, target, topic=topic, gyro_topic=gyro_topic, accel_topic=accel_topic, clock=_ROS1_TIME
     ):
-        if stream.msgtype == IMU:
-            rows = _header_rows(_IMU_ROW, stream.stamp_ns)
-            rows["orientation"][:, 3] = 1.0
-            rows["orientation_covariance"][:, 0] = -1.0
-            for field, data in stream.vectors.items():
-                if data is None:
-                    rows[f"{field}_covariance"][:, 0] = -1.0
-                else:
-                    rows[field] = data
-        else:
-            rows = _header_rows(_VECTOR3_ROW, stream.stamp_ns)
-            rows["vector"] = stream.vectors["vector"]
-        out.append((stream.topic, stream.msgtype, rows))
+        out.append((stream.topic, stream.msgtype, ros1_rows(stream)))
     return out
-
-
-def _header_rows(dtype: np.dtype[np.void], ns: npt.NDArray[np.int64]) -> npt.NDArray[np.void]:
-    rows = np.zeros(ns.size, dtype)
-    rows["seq"] = np.arange(ns.size) % 2**32
-    rows["sec"], rows["nsec"] = np.divmod(ns, 1_000_000_000)
-    rows["frame_len"], rows["frame"] = 3, b"imu"
-    return rows
 
 
 def _serialized(store: Typestore, msgtype: str, row: np.void) -> bytes:

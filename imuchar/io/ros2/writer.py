@@ -8,20 +8,17 @@ import sqlite3
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from imuchar.errors import InputError, OutputError
-from imuchar.io.messages import IMU
 from imuchar.io.ros2.layout import Storage
-from imuchar.io.streams import Clock, plan_streams
+from imuchar.io.streams import Clock, cdr_payload, plan_streams
 from imuchar.records import ImuLog
 
 __all__ = ["write_ros2_bag"]
 
-FRAME_ID = "imu"
 #: Log (receive) time written after each header stamp, ns.
 LOG_DELAY_NS = 1_000_000
 #: ROS 2 time (``builtin_interfaces/msg/Time``): signed 32-bit seconds.
@@ -41,56 +38,6 @@ class _Topic:
     size: int
 
 
-def _cdr(stamp_ns: _I64, values: npt.NDArray[np.float64]) -> tuple[bytes, int]:
-    """ROS 2 CDR (little-endian) of a header (stamp, frame_id) followed by float64 fields.
-
-    Parameters
-    ----------
-    stamp_ns : ndarray of int64, shape (n,)
-    values : ndarray of float64, shape (n, k)
-        The float64 fields after the header, in message order.
-
-    Returns
-    -------
-    payload : bytes
-        ``n`` messages of ``size`` bytes each, back to back.
-    size : int
-    """
-    frame = FRAME_ID.encode() + b"\x00"
-    # Alignment counts from after the 4-byte encapsulation header.
-    start = 4 + -(-(12 + len(frame)) // 8) * 8
-    k = values.shape[1]
-    layout = np.dtype(
-        {
-            "names": ["encapsulation", "sec", "nanosec", "length", "frame_id", "values"],
-            "formats": ["<u4", "<i4", "<u4", "<u4", f"S{len(frame)}", ("<f8", (k,))],
-            "offsets": [0, 4, 8, 12, 16, start],
-            "itemsize": start + 8 * k,
-        }
-    )
-    records = np.zeros(stamp_ns.size, dtype=layout)
-    records["encapsulation"] = 0x0100  # bytes 00 01 00 00: CDR, little-endian
-    records["sec"], records["nanosec"] = np.divmod(stamp_ns, 1_000_000_000)
-    records["length"] = len(frame)
-    records["frame_id"] = frame
-    records["values"] = values
-    return records.tobytes(), layout.itemsize
-
-
-def _imu_values(vectors: dict[str, npt.NDArray[np.float64] | None], n: int) -> Any:
-    """The 37 float64 fields of sensor_msgs/Imu after its header, shape (n, 37)."""
-    values = np.zeros((n, 37))
-    values[:, 3] = 1.0  # orientation: identity quaternion, and unknown:
-    values[:, 4] = -1.0  # orientation_covariance[0] = -1
-    for field, at in (("angular_velocity", 13), ("linear_acceleration", 25)):
-        data = vectors[field]
-        if data is None:
-            values[:, at + 3] = -1.0  # this sensor is absent: its covariance[0] = -1
-        else:
-            values[:, at : at + 3] = data
-    return values
-
-
 def _topics_to_write(
     log: ImuLog, target: Path, topic: str, gyro_topic: str | None, accel_topic: str | None
 ) -> list[_Topic]:
@@ -98,11 +45,7 @@ def _topics_to_write(
     for stream in plan_streams(
         log, target, topic=topic, gyro_topic=gyro_topic, accel_topic=accel_topic, clock=_ROS2_TIME
     ):
-        if stream.msgtype == IMU:
-            values = _imu_values(stream.vectors, stream.stamp_ns.size)
-        else:
-            values = np.asarray(stream.vectors["vector"], dtype=np.float64)
-        payload, size = _cdr(stream.stamp_ns, values)
+        payload, size = cdr_payload(stream)
         out.append(
             _Topic(stream.topic, stream.msgtype, stream.stamp_ns + LOG_DELAY_NS, payload, size)
         )
