@@ -4,7 +4,8 @@ Run:  python bench/bench_engine.py [--samples 10000000] [--repeat 3]
 
 Both run in this process on the same data; the ratio is what counts (absolute times vary with
 the machine).  Peak memory of each is measured in a fresh child process with tracemalloc
-(numpy reports its buffers to it): what the computation allocates beyond the input samples.  allantools is a test/benchmark dependency (pip install '.[test]').
+(numpy reports its buffers to it): what the computation allocates beyond the input
+samples.  allantools is a test/benchmark dependency (pip install '.[test]').
 """
 
 from __future__ import annotations

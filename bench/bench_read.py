@@ -81,7 +81,7 @@ def main() -> None:
              "--accel-k", "1.5e-4", "--truth", str(folder / "truth.json")],
             check=True, stdout=subprocess.DEVNULL,
         )  # fmt: skip
-    n = int(round(args.minutes * 60 * args.rate))
+    n = round(args.minutes * 60 * args.rate)
     size_mb = log.stat().st_size / 1e6
     out = folder / "out"
     out.mkdir(exist_ok=True)
