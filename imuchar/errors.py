@@ -34,3 +34,37 @@ class RecordTooShortError(ImucharError, ValueError):
 
 class OutputError(ImucharError, OSError):
     """An output file that cannot be written."""
+
+
+class ReadInterrupted(KeyboardInterrupt):
+    """Ctrl-C (a KeyboardInterrupt) that arrived while a log was read, with how far it got.
+
+    A KeyboardInterrupt, not an :class:`ImucharError`, so that ``except Exception`` never
+    swallows it; the CLI prints its message and exits with status 130.
+
+    Attributes
+    ----------
+    path : str
+        The log.
+    done, total : int
+        What was read, out of what there is (``total`` is 0 when unknown).
+    unit : str
+        What ``done`` and ``total`` count: ``messages``, ``rows`` or ``bytes``.
+    """
+
+    def __init__(self, path: str, done: int, total: int, unit: str) -> None:
+        self.path, self.done, self.total, self.unit = path, done, total, unit
+        super().__init__(self.message)
+
+    @property
+    def message(self) -> str:
+        """``interrupted while reading log.mcap: 312,000 of 720,000 messages (43%)``."""
+        if self.unit == "bytes":
+            got = f"{self.done / 1e6:,.1f} MB"
+            of = f" of {self.total / 1e6:,.1f} MB" if self.total > 0 else ""
+        else:
+            got = f"{self.done:,}"
+            of = f" of {self.total:,}" if self.total > 0 else ""
+            of += f" {self.unit}"
+        share = f" ({100 * self.done / self.total:.0f}%)" if self.total > 0 else ""
+        return f"interrupted while reading {self.path}: {got}{of}{share}"

@@ -7,9 +7,9 @@ from typing import Any
 import click
 
 from imuchar.allan.names import ESTIMATORS
-from imuchar.cli.options import PLOT_FORMATS, check_output
+from imuchar.cli.options import PLOT_FORMATS, check_output, check_outputs
 from imuchar.cli.reader_options import reader_kwargs, reader_options
-from imuchar.errors import InputError
+from imuchar.errors import InputError, RecordTooShortError
 
 
 def parse_taus(text: str) -> Any:
@@ -18,6 +18,11 @@ def parse_taus(text: str) -> Any:
     if text in ("octave", "decade", "all"):
         return text
     if text.isdigit():
+        if int(text) < 1:
+            raise InputError(
+                f"--taus {text}: a grid needs at least 1 point per decade; use octave, decade, "
+                "all, a number of points per decade such as 10, or taus in seconds"
+            )
         return int(text)
     try:
         values = [float(v) for v in text.split(",") if v.strip()]
@@ -124,6 +129,8 @@ def allan(
     from imuchar.compare import expand_logs
 
     paths = expand_logs(logs)
+    outputs = {"--json": json_path, "--csv": csv_path, "--plot": plot_path}
+    check_outputs(paths, {**outputs, "--kalibr": kalibr_path})
     options = {
         "estimator": estimator, "taus": parse_taus(taus_text), "method": method,
         "confidence": confidence, "gaps": gaps, "outliers": outliers,
@@ -160,7 +167,13 @@ def allan(
                 f"cannot write {kalibr_path}: {log} has no {missing[0]} samples, and Kalibr's "
                 "imu.yaml needs both sensors; leave out --kalibr"
             )
-    analysis = analyse_log(data, **options)
+    try:
+        analysis = analyse_log(data, **options)
+    except RecordTooShortError as exc:  # the library's message does not name the log
+        raise RecordTooShortError(
+            f"{log}: {exc}; an analysis needs a log of many samples (minutes of them): record "
+            "for longer"
+        ) from exc
     texts: dict[str, str] = {}
     if kalibr_path:
         texts[kalibr_path] = kalibr_yaml(analysis, rostopic)

@@ -20,8 +20,8 @@ class _Group(click.Group):
         except ImucharError as exc:
             click.echo(f"imuchar: error: {exc}", err=True)
             sys.exit(1)
-        except KeyboardInterrupt:
-            click.echo("imuchar: interrupted", err=True)
+        except KeyboardInterrupt as exc:  # a ReadInterrupted says how far the read got
+            click.echo(f"imuchar: {str(exc) or 'interrupted'}", err=True)
             sys.exit(130)
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import click
@@ -34,6 +35,54 @@ def check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> N
         raise InputError(f"cannot write {path}: folder {folder} does not exist; create it first")
     if target.is_dir():
         raise InputError(f"cannot write {path}: it is a folder; give a file name")
+    import os
+
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(
+            f"cannot write {path}: folder {folder} is not writable (permission denied); "
+            "choose a folder you can write to"
+        )
+
+
+def check_outputs(inputs: Sequence[str], outputs: Mapping[str, str | None]) -> None:
+    """Fail before the work if two outputs share a file, or an output is one of the inputs.
+
+    Parameters
+    ----------
+    inputs : sequence of str
+        The logs (or other files) the command reads.
+    outputs : mapping of str to str or None
+        Option (``--json``) to the path it names, None when not given.
+
+    Raises
+    ------
+    InputError
+        Naming the file and the options: writing it would overwrite the input being read, or
+        one output would replace another.
+    """
+    import os
+    from pathlib import Path
+
+    def same(a: str, b: str) -> bool:
+        try:
+            return os.path.samefile(a, b)
+        except OSError:
+            return Path(a).resolve() == Path(b).resolve()
+
+    named = [(option, path) for option, path in outputs.items() if path]
+    for k, (option, path) in enumerate(named):
+        for log in inputs:
+            if same(path, log):
+                raise InputError(
+                    f"cannot write {path}: {option} names the log being read, which would be "
+                    "overwritten; give the output another name"
+                )
+        for other, other_path in named[k + 1 :]:
+            if same(path, other_path):
+                raise InputError(
+                    f"cannot write {path}: both {option} and {other} name it, and one would "
+                    "replace the other; give each its own file"
+                )
 
 
 _SECONDS_PER: dict[str, float] = {

@@ -104,6 +104,30 @@ def _output_path(path: str, what: str) -> Path:
     return target
 
 
+#: Peak bytes per sample of a simulation (measured: 112 for both sensors), with room for the
+#: writer's buffers.
+_BYTES_PER_SAMPLE = 160
+
+
+def _check_size(out: str, rate_hz: float, duration_s: float) -> None:
+    """Refuse a log too large for the memory (other values are the library's to check)."""
+    import math
+
+    if not (math.isfinite(rate_hz) and rate_hz > 0 and duration_s > 0):
+        return
+    from imuchar.io.memory import available_bytes
+
+    n = rate_hz * duration_s
+    need = n * _BYTES_PER_SAMPLE
+    available = available_bytes()
+    if available is not None and need > 0.85 * available:
+        raise InputError(
+            f"cannot simulate {out}: {n:,.0f} samples ({rate_hz:g} Hz for {duration_s:g} s) need "
+            f"about {need / 1e9:,.3g} GB, and this machine has {available / 1e9:.3g} GB "
+            "available; lower --rate or shorten --duration"
+        )
+
+
 @click.command()
 @click.argument("out", type=click.Path(dir_okay=False, path_type=str))
 @click.option(
@@ -225,6 +249,7 @@ def simulate(
     truth_target = _output_path(truth_path or out + ".truth.json", "truth file")
     if truth_target.resolve() == target.resolve():
         raise InputError(f"--truth {truth_path} is OUT itself; give the truth file its own name")
+    _check_size(out, rate_hz, duration_s)
 
     models = {
         sensor: NoiseModel(

@@ -81,6 +81,18 @@ def _is_text(path: Path, head: bytes | None) -> bool:
     return True
 
 
+def _not_utf8(head: bytes) -> str | None:
+    """Where text that is not UTF-8 (Latin-1, say) first fails to decode; None for binary."""
+    printable = sum(32 <= b < 127 or b in b"\t\r\n" for b in head)
+    if not head or b"\x00" in head or printable < 0.9 * len(head):
+        return None
+    try:
+        codecs.getincrementaldecoder("utf-8")().decode(head, final=False)
+    except UnicodeDecodeError as exc:
+        return f"byte {head[exc.start]:#04x} at offset {exc.start}"
+    return None
+
+
 #: Options of the CSV and Parquet readers.
 TABLE_OPTIONS = frozenset(
     {"time_column", "gyro_columns", "accel_columns", "gyro_unit", "accel_unit", "rate_hz",
@@ -88,8 +100,7 @@ TABLE_OPTIONS = frozenset(
 )  # fmt: skip
 #: Options of the MCAP and ROS bag readers.
 MESSAGE_OPTIONS = frozenset(
-    {"topic", "gyro_topic", "accel_topic", "time", "progress", "gyro_unit", "accel_unit",
-     "sensor"}
+    {"topic", "gyro_topic", "accel_topic", "time", "progress", "gyro_unit", "accel_unit", "sensor"}
 )
 _OPTION_NAME = {"rate_hz": "--rate", "time": "--time", "progress": "progress"}
 
@@ -103,7 +114,8 @@ def _is_mcap(path: Path, head: bytes | None) -> bool:
 
 
 def _is_ros1(path: Path, head: bytes | None) -> bool:
-    return head is not None and head.startswith(ROS1_MAGIC)
+    # Any version: the reader says which it is and how to convert it.
+    return head is not None and head.startswith(ROS1_MAGIC[:9])
 
 
 def _is_ros2(path: Path, head: bytes | None) -> bool:
@@ -194,6 +206,11 @@ def detect_format(path: str | os.PathLike[str]) -> LogFormat:
         if fmt.probe(target, head):
             return fmt
     named = next((f for f in FORMATS if target.suffix.lower() in f.suffixes), None)
+    text = _not_utf8(head)
+    if text is not None:
+        raise LogFormatError(
+            f"{path}: text that is not UTF-8 ({text}); save it as UTF-8 (or plain ASCII) CSV"
+        )
     said = f"its name says {named.description} but its content does not; " if named else ""
     raise LogFormatError(
         f"{path}: not a log format imuchar reads (it starts with {head[:8]!r}); {said}"

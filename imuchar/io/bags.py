@@ -15,8 +15,9 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.errors import InputError, LogError
-from imuchar.io.columns import SENSOR_UNITS, UNIT_SCALE
+from imuchar.errors import InputError, LogError, ReadInterrupted
+from imuchar.io.columns import ABSURD_VALUE, SENSOR_UNITS, UNIT_SCALE
+from imuchar.io.files import watch_interrupts
 from imuchar.io.memory import check_memory
 from imuchar.io.messages import IMU, IMU_TYPES, VECTOR3_STAMPED, Container, TopicInfo
 from imuchar.io.timing import analyse_time_ns, timing_warnings
@@ -220,25 +221,43 @@ def read_container(
     store = {name: _Growing(w.topic.count, 3 * len(w.sensors)) for name, w in infos.items()}
     advance = _progress(container, progress)
     md5_of = getattr(container, "md5", None)  # ROS 1 bags know each connection's MD5 sum
-    for batch in container.batches(list(infos)):
-        w = infos[batch.topic]
-        decoded = decode(
-            batch,
-            w.topic.msgtype,
-            w.topic.encoding,
-            w.topic.definition,
-            md5=md5_of(batch.topic) if callable(md5_of) else None,
-            start_index=store[batch.topic].size,
-            source=path,
-        )
-        if w.topic.msgtype == VECTOR3_STAMPED:
-            assert decoded.vector is not None
-            values = decoded.vector
-        else:
-            parts = {"gyro": decoded.angular_velocity, "accel": decoded.linear_acceleration}
-            values = np.hstack([parts[s] for s in w.sensors])  # type: ignore[misc]
-        store[batch.topic].extend(decoded.stamp_ns, decoded.log_time_ns, values)
-        advance(batch.position)
+    position = 0
+    watch = watch_interrupts()
+    interrupted = watch.__enter__()
+    try:
+        for batch in container.batches(list(infos)):
+            w = infos[batch.topic]
+            decoded = decode(
+                batch,
+                w.topic.msgtype,
+                w.topic.encoding,
+                w.topic.definition,
+                md5=md5_of(batch.topic) if callable(md5_of) else None,
+                start_index=store[batch.topic].size,
+                source=path,
+            )
+            if w.topic.msgtype == VECTOR3_STAMPED:
+                assert decoded.vector is not None
+                values = decoded.vector
+            else:
+                parts = {"gyro": decoded.angular_velocity, "accel": decoded.linear_acceleration}
+                values = np.hstack([parts[s] for s in w.sensors])  # type: ignore[misc]
+            store[batch.topic].extend(decoded.stamp_ns, decoded.log_time_ns, values)
+            position = batch.position
+            advance(position)
+        if interrupted():  # a library turned Ctrl-C into an error of its own, then a warning
+            raise KeyboardInterrupt
+    except (KeyboardInterrupt, Exception) as exc:
+        if isinstance(exc, ReadInterrupted) or not (
+            isinstance(exc, KeyboardInterrupt) or interrupted()
+        ):
+            raise
+        done = sum(g.size for g in store.values())
+        if min(counts) > 0:
+            raise ReadInterrupted(path, done, sum(counts), "messages") from exc
+        raise ReadInterrupted(path, position, container.size_bytes, "bytes") from exc
+    finally:
+        watch.__exit__(None, None, None)
     advance(container.size_bytes)
     warnings = list(container.warnings)
     series: dict[Sensor, SensorSeries] = {}
@@ -248,6 +267,9 @@ def read_container(
         if got.size == 0:
             raise LogError(f"{path}: topic {name} has no messages; record the IMU, or choose "
                            "another topic with --topic")  # fmt: skip
+        if got.size == 1:
+            raise LogError(f"{path}: topic {name} has a single message; an analysis needs many "
+                           "(minutes of them): record for longer")  # fmt: skip
         stamps = got.stamp[: got.size] if time == "header" else got.log[: got.size]
         if time == "header" and not np.any(stamps):
             warnings.append(f"{name}: every header.stamp is zero; using the log time instead")
@@ -255,23 +277,41 @@ def read_container(
             time_source = "log"
         values = got.values[: got.size]
         bad = ~np.isfinite(values).all(axis=1)
-        if bad.any():
-            n_bad = int(bad.sum())
-            where = f"the first is message {int(np.argmax(bad))}"
+        with np.errstate(invalid="ignore"):
+            absurd = (np.abs(values) > ABSURD_VALUE).any(axis=1) & ~bad
+        if bad.any() or absurd.any():
+            n_bad = int(bad.sum()) + int(absurd.sum())
             if n_bad >= bad.size - 1:
                 raise LogError(
-                    f"{path}: {n_bad} of {bad.size} messages on {name} have NaN or Inf values "
-                    f"({where}); nothing is left to analyse: the driver or the log is broken"
+                    f"{path}: {n_bad} of {bad.size} messages on {name} have NaN, Inf or absurd "
+                    f"(beyond {ABSURD_VALUE:g}) values; nothing is left to analyse: the driver "
+                    "or the log is broken"
                 )
-            warnings.append(
-                f"{name}: dropped {n_bad} messages with NaN or Inf values ({where}); they "
-                "count as missing samples (gaps)"
-            )
-            stamps, values = stamps[~bad], values[~bad]
-        analysis = analyse_time_ns(
-            stamps, label=f"{path}: {name}", hint="try --time log (the receive time)"
-        )
+            if bad.any():
+                warnings.append(
+                    f"{name}: dropped {int(bad.sum())} messages with NaN or Inf values (the "
+                    f"first is message {int(np.argmax(bad))}); they count as missing samples "
+                    "(gaps)"
+                )
+            if absurd.any():
+                k = int(np.argmax(absurd))
+                worst = float(values[k][np.argmax(np.abs(values[k]))])
+                warnings.append(
+                    f"{name}: dropped {int(absurd.sum())} messages with values beyond "
+                    f"{ABSURD_VALUE:g} in size (the first is message {k}, {worst:.3g}): damaged "
+                    "data, no IMU measures that; they count as missing samples (gaps)"
+                )
+            keep = ~(bad | absurd)
+            stamps, values = stamps[keep], values[keep]
+        if time == "header" and time_source == "header":
+            hint = "try --time log (the receive time)"
+        elif time == "header":  # fell back to the log time above
+            hint = "and every header.stamp is zero: the log holds no usable time"
+        else:
+            hint = "try --time header (the sensor's stamps)"
+        analysis = analyse_time_ns(stamps, label=f"{path}: {name}", hint=hint)
         values = analysis.take(values)
+        warnings.extend(f"{name}: {line}" for line in analysis.notes)
         warnings.extend(f"{name}: {line}" for line in timing_warnings(analysis.timing))
         for k, sensor in enumerate(w.sensors):
             data = np.ascontiguousarray(values[:, 3 * k : 3 * k + 3])

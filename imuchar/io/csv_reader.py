@@ -6,17 +6,22 @@ The columns are chosen as for every table (:mod:`imuchar.io.columns`); a last li
 
 from __future__ import annotations
 
+import csv
 import io
+import itertools
+import json
 import os
+import re
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
-from imuchar.errors import LogError, LogFormatError
+from imuchar.errors import LogError, LogFormatError, ReadInterrupted
 from imuchar.io.columns import AccelUnit, GyroUnit, TimeUnit, select_columns, validate_options
-from imuchar.io.files import require_file
+from imuchar.io.files import require_file, watch_interrupts
 from imuchar.io.tabular import build_log
 from imuchar.records import ImuLog
 
@@ -91,7 +96,8 @@ def read_csv(
     opts = validate_options(
         label, time_column, gyro_columns, accel_columns, gyro_unit, accel_unit, rate_hz, time_unit
     )
-    sep, names, limit, unterminated = _scan_csv(file, label)
+    scan = _scan_csv(file, label)
+    sep, names, limit, unterminated = scan.sep, scan.names, scan.limit, scan.unterminated
     selection = select_columns(names, label, opts)
     notes: list[str] = []
     kwargs: dict[str, Any] = {
@@ -100,23 +106,43 @@ def read_csv(
         "usecols": selection.columns,
         "encoding": "utf-8-sig",
         "low_memory": False,
+        "decimal": scan.decimal,
     }
-    try:
-        with file.open("rb") as raw:
-            handle: Any = raw if limit is None else io.BufferedReader(_Bounded(raw, limit))
+    with file.open("rb") as raw, watch_interrupts() as interrupted:
+        handle: Any = raw if limit is None else io.BufferedReader(_Bounded(raw, limit))
+        try:
             frame = pd.read_csv(handle, **kwargs)
-    except (pd.errors.ParserError, ValueError) as exc:
-        detail = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
-        raise LogFormatError(
-            f"{label}: cannot parse as CSV ({detail}); check that every row has the "
-            f"{len(names)} fields of the header"
-        ) from exc
+        except (KeyboardInterrupt, pd.errors.ParserError, ValueError) as exc:
+            # Ctrl-C while the parser reads the file reaches us as KeyboardInterrupt, or as a
+            # ParserError ("Calling read(nbytes) on source failed") that lost it.
+            if interrupted() or _interrupted(exc):
+                raise ReadInterrupted(label, raw.tell(), file.stat().st_size, "bytes") from exc
+            if isinstance(exc, KeyboardInterrupt):
+                raise
+            text = str(exc).strip()
+            detail = text.splitlines()[-1] if text else type(exc).__name__
+            raise LogFormatError(
+                f"{label}: cannot parse as CSV ({detail}); check that every row has the "
+                f"{len(names)} fields of the header"
+            ) from exc
     if limit is not None:
         notes.append(f"dropped the incomplete last line (data row {len(frame) + 1})")
     columns = {name: frame[name] for name in selection.columns}
     return build_log(
         label, "csv", columns, selection, opts, notes, unterminated=unterminated and limit is None
     )
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether ``exc`` is, or was raised while handling, a KeyboardInterrupt."""
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, KeyboardInterrupt):
+            return True
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return False
 
 
 class _Bounded(io.RawIOBase):
@@ -141,44 +167,133 @@ class _Bounded(io.RawIOBase):
 
 
 def _fields(line: str, sep: str) -> int:
-    return len(line.split()) if sep == r"\s+" else line.count(sep) + 1
+    if sep == r"\s+":
+        return len(line.split())
+    return max((len(row) for row in csv.reader([line], delimiter=sep)), default=0)
 
 
-def _scan_csv(file: Path, label: str) -> tuple[str, list[str], int | None, bool]:
-    """Delimiter, column names, byte limit before a cut last line (or None), and whether the
-    file lacks a final newline."""
+#: A number written with a decimal comma: 1,5 or -0,25e-3.
+_COMMA_DECIMAL = re.compile(r"[+-]?\d*,\d+(?:[eE][+-]?\d+)?")
+#: Data lines after the header that the scan looks at.
+_SNIFF_LINES = 20
+
+
+@dataclass(frozen=True)
+class _Scan:
+    """What the first lines and the end of a CSV file say."""
+
+    sep: str
+    names: list[str]
+    limit: int | None  # bytes before a cut last line, or None
+    unterminated: bool  # no newline at the end of the file
+    decimal: str  # "." or ","
+
+
+def _scan_csv(file: Path, label: str) -> _Scan:
+    """Delimiter, column names, byte limit before a cut last line (or None), whether the
+    file lacks a final newline, and the decimal mark."""
     with file.open("rb") as raw:
         header_end = 0
         header = b""
         for line in raw:
             header_end += len(line)
-            if line.strip():
+            if line.removeprefix(b"\xef\xbb\xbf").strip():
                 header = line
                 break
         if not header:
             raise LogError(f"{label}: the file holds only blank lines; give a log with samples")
+        sample = [line for line in itertools.islice(raw, 4 * _SNIFF_LINES) if line.strip()]
         try:
             text = header.decode("utf-8-sig")
+            data = [line.decode("utf-8") for line in sample[:_SNIFF_LINES]]
         except UnicodeDecodeError as exc:
             raise LogFormatError(
-                f"{label}: the header is not UTF-8 text; save the file as UTF-8 CSV"
+                f"{label}: the text is not UTF-8 ({exc.reason} at byte {exc.start} of a line); "
+                "save the file as UTF-8 CSV"
             ) from exc
+        _refuse_json(file, text, label)
         sep = next((c for c in (",", "\t", ";") if c in text), None)
         sep = sep or (r"\s+" if len(text.split()) > 1 else ",")
-        names = [
-            str(c)
-            for c in pd.read_csv(io.StringIO(text), sep=sep, skipinitialspace=True, nrows=0).columns
-        ]
+        try:
+            columns = pd.read_csv(io.StringIO(text), sep=sep, skipinitialspace=True, nrows=0)
+        except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError) as exc:
+            detail = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
+            raise LogFormatError(
+                f"{label}: cannot read the header line {text.strip()[:60]!r} ({detail}); give "
+                "a CSV whose first line names the columns"
+            ) from exc
+        names = [str(c) for c in columns.columns]
+        if names and all(_is_number(n) for n in names):
+            raise LogFormatError(
+                f"{label}: the first line holds numbers ({text.strip()[:40]!r}...), not column "
+                "names: the file has no header; add one, such as t,gx,gy,gz,ax,ay,az"
+            )
         size = file.stat().st_size
         start = max(header_end, size - _TAIL_BYTES)
         raw.seek(start)
         tail = raw.read()
+    decimal = _decimal_mark(data, sep)
+    _check_field_counts(data, sep, names, label)
     unterminated = bool(tail) and not tail.endswith((b"\n", b"\r"))
     body = tail.rstrip()
     cut = body.rfind(b"\n")
     if not body or (cut < 0 and start > header_end):
-        return sep, names, None, unterminated
+        return _Scan(sep, names, None, unterminated, decimal)
     last = body[cut + 1 :].decode("utf-8", errors="replace")
     if _fields(last, sep) < len(names):
-        return sep, names, start + cut + 1, unterminated
-    return sep, names, None, unterminated
+        return _Scan(sep, names, start + cut + 1, unterminated, decimal)
+    return _Scan(sep, names, None, unterminated, decimal)
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text.replace(",", "."))
+    except ValueError:
+        return False
+    return True
+
+
+def _decimal_mark(lines: list[str], sep: str) -> str:
+    """``","`` when the fields of a file not separated by commas are written 1,5."""
+    if sep == ",":
+        return "."
+    fields = [f.strip().strip('"') for line in lines for f in re.split(sep, line.strip())]
+    if any("." in f for f in fields):
+        return "."
+    return "," if any(_COMMA_DECIMAL.fullmatch(f) for f in fields) else "."
+
+
+def _check_field_counts(lines: list[str], sep: str, names: list[str], label: str) -> None:
+    """Refuse data lines with more fields than the header names (pandas would take the extra
+    leading fields for an index and shift every column)."""
+    for row, line in enumerate(lines, start=1):
+        n = _fields(line.rstrip("\r\n"), sep)
+        if n > len(names):
+            commas = sep == "," and _COMMA_DECIMAL.search(line) is not None
+            hint = (
+                "are the decimals commas (1,5)? save the file with ; between fields or with . "
+                "as the decimal mark"
+                if commas
+                else "give every column a name in the header"
+            )
+            raise LogFormatError(
+                f"{label}: data line {row} has {n} fields but the header names {len(names)}; {hint}"
+            )
+
+
+def _refuse_json(file: Path, first_line: str, label: str) -> None:
+    """A JSON document (an imuchar result, a spec) is not a table of samples: say what it is."""
+    if not first_line.lstrip().startswith(("{", "[")):
+        return
+    what = "JSON"
+    if file.stat().st_size <= 16 << 20:
+        try:
+            doc = json.loads(file.read_text(encoding="utf-8-sig"))
+        except (ValueError, OSError):
+            doc = None
+        if isinstance(doc, dict) and isinstance(doc.get("schema"), str):
+            what = f"a JSON document of schema {doc['schema']!r}"
+    raise LogFormatError(
+        f"{label} is {what}, not a log of samples; give the log itself (CSV, Parquet, MCAP, "
+        "ROS bag)"
+    )

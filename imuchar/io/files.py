@@ -2,8 +2,13 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
+import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
+from types import FrameType
 
 from imuchar.errors import LogError, LogFormatError, LogNotFoundError
 
@@ -32,3 +37,31 @@ def require_file(path: str | os.PathLike[str]) -> Path:
     if size == 0:
         raise LogError(f"{path}: the file is empty (0 bytes); give a log with samples")
     return file
+
+
+@contextlib.contextmanager
+def watch_interrupts() -> Iterator[Callable[[], bool]]:
+    """Within the block, note whether Ctrl-C (SIGINT) arrived; yields a function that says so.
+
+    Ctrl-C still raises KeyboardInterrupt as usual; but a library that calls back into Python
+    (pandas reading from a file object, sqlite) may turn that KeyboardInterrupt into an error
+    of its own ("Calling read(nbytes) on source failed"), which the reader must not take for a
+    damaged file.  Only Python's default SIGINT handler, in the main thread, is replaced (and
+    restored after); elsewhere the function always answers False.
+    """
+    hit = False
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        nonlocal hit
+        hit = True
+        raise KeyboardInterrupt
+
+    main = threading.current_thread() is threading.main_thread()
+    if not main or signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield lambda: False
+        return
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield lambda: hit
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)

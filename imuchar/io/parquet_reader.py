@@ -92,6 +92,7 @@ def _read_column(parquet: Any, name: str, label: str) -> pd.Series:
     index = parquet.schema_arrow.get_field_index(name)
     kind = parquet.schema_arrow.field(name).type
     meta = parquet.metadata
+    _check_types(parquet, index, name, label)
     nulls = sum(
         (meta.row_group(g).column(index).statistics or _NoStats()).null_count or 0
         for g in range(meta.num_row_groups)
@@ -117,6 +118,23 @@ def _read_column(parquet: Any, name: str, label: str) -> pd.Series:
             f"{label}: cannot read the column {name} ({exc}); check that the file is complete"
         ) from exc
     return pd.Series(out[:at], copy=False)
+
+
+def _check_types(parquet: Any, index: int, name: str, label: str) -> None:
+    """Refuse a column whose chunks disagree with the schema on their physical type.
+
+    pyarrow aborts the whole process (std::terminate, not an exception) when the statistics
+    of such a chunk are read: one flipped bit in the footer does it (found by fuzzing).
+    """
+    meta = parquet.metadata
+    declared = parquet.schema.column(index).physical_type
+    for g in range(meta.num_row_groups):
+        stored = meta.row_group(g).column(index).physical_type
+        if stored != declared:
+            raise LogFormatError(
+                f"{label}: column {name} is {declared} in the schema but {stored} in row group "
+                f"{g}: the file's metadata is damaged; use another copy"
+            )
 
 
 class _NoStats:

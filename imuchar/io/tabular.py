@@ -16,6 +16,7 @@ import pandas as pd
 
 from imuchar.errors import LogError
 from imuchar.io.columns import (
+    ABSURD_VALUE,
     COLUMN_OPTION,
     SENSOR_UNITS,
     SENSORS,
@@ -100,8 +101,15 @@ def build_log(
             bad |= mask
         if values[name].dtype.kind == "f":
             bad |= ~np.isfinite(values[name])
-    if unterminated and bad[-1] and not bad[:-1].any() and n_rows > 1:
-        notes.append(f"dropped the incomplete last line (data row {n_rows})")
+    if unterminated and n_rows > 1:
+        # A file that does not end with a newline was cut short, perhaps inside a number
+        # (1.25e-05 cut to 1.25): its last line cannot be trusted even when it parses.
+        notes.append(
+            f"dropped the incomplete last line (data row {n_rows})"
+            if bad[-1]
+            else f"dropped the last line (data row {n_rows}): the file does not end with a "
+            "newline, so the line may be cut short"
+        )
         n_rows -= 1
         values = {k: v[:-1] for k, v in values.items()}
         not_number = {k: v[:-1] for k, v in not_number.items()}
@@ -109,6 +117,13 @@ def build_log(
     role = {selection.time: "time"}
     for sensor, ch in (("gyro", selection.gyro), ("accel", selection.accel)):
         role.update(dict.fromkeys(ch.columns if ch else (), sensor))
+    texts = {name: mask for name, mask in not_number.items() if mask.any()}
+    if texts and all(np.flatnonzero(m).tolist() == [0] for m in texts.values()):
+        shown = ", ".join(repr(str(columns[name].iloc[0])) for name in list(texts)[:4])
+        raise LogError(
+            f"{label}: data row 1 is text, not numbers ({shown}): a second header line, with "
+            "units? delete it (and pass --gyro-unit or --accel-unit if it says deg/s or g)"
+        )
     for name, mask in not_number.items():
         if mask.any():
             rows = np.flatnonzero(mask)
@@ -119,21 +134,44 @@ def build_log(
             )
     warnings = list(selection.warnings)
     rows_kept: npt.NDArray[np.intp] | None = None
-    if bad.any():
-        rows = np.flatnonzero(bad)
-        first = next(k for k, v in values.items() if not np.isfinite(v[rows[0]]))
-        where = f"the first at data row {rows[0] + 1} (column {first!r})"
+    sensor_columns = [c for c, r in role.items() if r != "time" and c is not None]
+    absurd = np.zeros(n_rows, dtype=np.bool_)
+    for column in sensor_columns:
+        with np.errstate(invalid="ignore"):
+            absurd |= np.abs(values[column]) > ABSURD_VALUE
+    absurd &= ~bad
+    if bad.any() or absurd.any():
+        drop = bad | absurd
+        rows = np.flatnonzero(drop)
         if rows.size >= n_rows - 1:
             raise LogError(
-                f"{label}: {rows.size} of {n_rows} rows have NaN, empty or infinite values, "
-                f"{where}; nothing is left to analyse: repair the log"
+                f"{label}: {rows.size} of {n_rows} rows have NaN, empty, infinite or absurd "
+                f"(beyond {ABSURD_VALUE:g}) values; nothing is left to analyse: repair the log"
             )
-        rows_kept = np.flatnonzero(~bad)
+        if bad.any():
+            nan_rows = np.flatnonzero(bad)
+            first = next(k for k, v in values.items() if not np.isfinite(v[nan_rows[0]]))
+            where = f"the first at data row {nan_rows[0] + 1} (column {first!r})"
+            warnings.append(
+                f"dropped {nan_rows.size} row(s) with NaN, empty or infinite values, {where}; "
+                "they count as missing samples (gaps)"
+            )
+        if absurd.any():
+            big = np.flatnonzero(absurd)
+            col = next(k for k in sensor_columns if abs(values[k][big[0]]) > ABSURD_VALUE)
+            warnings.append(
+                f"dropped {big.size} row(s) with values beyond {ABSURD_VALUE:g} in size, the "
+                f"first at data row {big[0] + 1} (column {col!r}: "
+                f"{float(values[col][big[0]]):.3g}): damaged data, no IMU measures that; "
+                "they count as missing samples (gaps)"
+            )
+        rows_kept = np.flatnonzero(~drop)
         values = {k: v[rows_kept] for k, v in values.items()}
         n_rows = rows_kept.size
-        warnings.append(
-            f"dropped {rows.size} row(s) with NaN, empty or infinite values, {where}; they "
-            "count as missing samples (gaps)"
+    if n_rows < 2:
+        raise LogError(
+            f"{label}: a single data row, so time never advances; an analysis needs a log of "
+            "many samples (minutes of them): record for longer"
         )
     if selection.time is not None:
         analysis = _analyse_column(
@@ -161,6 +199,7 @@ def build_log(
             "or --rate HZ if the samples are evenly spaced"
         )
     warnings += notes
+    warnings += analysis.notes
     warnings += timing_warnings(analysis.timing)
 
     sensors: dict[Sensor, SensorSeries] = {}

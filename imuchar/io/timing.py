@@ -6,6 +6,7 @@ found to :func:`analyse_time` and applies the returned :attr:`TimeAnalysis.keep`
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,6 +29,25 @@ __all__ = [
 GAP_FACTOR = 3.0
 """A period longer than this many nominal periods is a gap."""
 
+RESET_GAP_PERIODS = 10
+"""After a clock reset, the samples that follow are placed this many periods after the ones
+before it, so that the analysis sees them as a separate segment."""
+
+_RESET_RUN = 10
+"""A clock reset is followed by at least this many regular steps."""
+
+REGULAR_SHARE = 0.5
+"""Fewer periods than this share within 5 % of the nominal one: the stamps are irregular."""
+
+RATE_CHANGE = 1.25
+"""Parts of a log whose median periods differ by more than this factor have different rates."""
+
+_CHECK_MIN_SAMPLES = 100
+"""The checks for irregular stamps and rate changes need at least this many stamps."""
+
+_CHECK_POINTS = 1 << 17
+"""Those checks look at a strided sample of at most about this many periods."""
+
 
 @dataclass(frozen=True)
 class TimeAnalysis:
@@ -39,14 +59,19 @@ class TimeAnalysis:
         Indices into the original stamps (and samples) to keep, in increasing time: the stable
         sort order with repeated stamps dropped (the first sample of each stamp is kept).
     time_s : ndarray of float64, shape (m,)
-        The kept stamps, ``original[keep]``, strictly increasing, s.
+        The kept stamps, ``original[keep]``, strictly increasing, s; after a clock reset
+        (:attr:`notes`), the stamps that follow it are shifted to come after the ones before.
     timing : Timing
         Rate, period, counts of sorted and dropped samples, and the gaps.
+    notes : tuple of str
+        One line each for what else the stamps say: clock resets, irregular stamps, a rate
+        that changes within the log.
     """
 
     keep: npt.NDArray[np.intp]
     time_s: npt.NDArray[np.float64]
     timing: Timing
+    notes: tuple[str, ...] = ()
 
     @property
     def reordered(self) -> bool:
@@ -190,6 +215,9 @@ def _analyse(
         raise LogError(f"time never advances in {label}: {got}; {hint}")
 
     steps = np.diff(t)
+    t, notes = _rebase_resets(t, steps, gap_factor, 1e-9 if in_ns else 1.0)
+    if notes:
+        steps = np.diff(t)
     n_out_of_order = int(np.count_nonzero(steps < 0))
     if n_out_of_order:
         order = np.argsort(t, kind="stable")
@@ -232,6 +260,7 @@ def _analyse(
         for i in long
     )
     period_s = period * unit_s
+    notes += _regularity_notes(periods, period, gap_factor, time_s, unit_s, kept.size)
     timing = Timing(
         rate_hz=1.0 / period_s,
         period_s=period_s,
@@ -242,7 +271,100 @@ def _analyse(
         gaps=gaps,
         rate_from="timestamps",
     )
-    return TimeAnalysis(keep=keep, time_s=time_s, timing=timing)
+    return TimeAnalysis(keep=keep, time_s=time_s, timing=timing, notes=tuple(notes))
+
+
+def _rebase_resets(
+    t: npt.NDArray[Any], steps: npt.NDArray[Any], gap_factor: float, unit_s: float
+) -> tuple[npt.NDArray[Any], list[str]]:
+    """Stamps with each clock reset undone, and a note per reset (none: ``t`` itself).
+
+    A clock reset is a step back by more than ``gap_factor`` typical periods followed by a
+    regular step: the recording went on and only the clock jumped.  Sorting would interleave
+    the samples before and after it; instead the run after it is shifted to start
+    :data:`RESET_GAP_PERIODS` periods after the latest stamp before it, a separate segment.
+    """
+    sample = steps[:: max(1, steps.size // _CHECK_POINTS)]
+    positive = sample[sample > 0]
+    if positive.size == 0:
+        return t, []
+    typical = float(np.median(positive))
+    back = np.flatnonzero(steps < -gap_factor * typical)
+    back = back[back + _RESET_RUN < steps.size]
+    if back.size > 100_000:  # stamps in no order at all, not a clock that was reset
+        return t, []
+    if back.size:  # the clock goes on regularly after the jump: a reset, not a late message
+        after = steps[back[:, None] + np.arange(1, _RESET_RUN + 1)]
+        back = back[((after > 0) & (after <= 2 * typical)).all(axis=1)]
+    if back.size == 0 or back.size > 1000:  # a thousand resets: stamps that mean nothing
+        return t, []
+    shifted = t.astype(np.float64 if t.dtype.kind == "f" else np.int64, copy=True)
+    room = RESET_GAP_PERIODS * typical
+    edges = [0, *(int(i) + 1 for i in back), t.size]
+    top = None
+    for a, b in itertools.pairwise(edges):
+        if top is not None:
+            shift = top + room - shifted[a].item()
+            if t.dtype.kind != "f":
+                shift = round(shift)
+                low, high = shifted[a:b].min().item(), shifted[a:b].max().item()
+                if not -(2**62) < low + shift and high + shift < 2**62:
+                    return t, []  # stamps near the ends of int64: garbage, sort them instead
+            shifted[a:b] += shift
+        top = shifted[a:b].max().item()
+    notes = []
+    for i in back[:3].tolist():
+        jump = float(t[i].item() - t[i + 1].item()) * unit_s
+        notes.append(
+            f"time jumps back by {jump:.6g} s between samples {i} and {i + 1} (a clock "
+            "reset?); the "
+            f"{edges[edges.index(i + 1) + 1] - i - 1} samples after it are kept as a separate "
+            "segment, placed after the ones before it (so the time stamps shown there are shifted)"
+        )
+    if back.size > 3:
+        notes.append(f"... and {back.size - 3} more clock resets, handled alike")
+    return shifted, notes
+
+
+def _regularity_notes(
+    periods: npt.NDArray[Any],
+    period: float,
+    gap_factor: float,
+    time_s: npt.NDArray[np.float64],
+    unit_s: float,
+    n_stamps: int,
+) -> list[str]:
+    """Irregular stamps, or a rate that changes within the log: one line each, or none."""
+    if n_stamps < _CHECK_MIN_SAMPLES or not period > 0:
+        return []
+    notes = []
+    periods = periods[:: max(1, periods.size // _CHECK_POINTS)]  # a strided sample suffices
+    within = periods[periods <= gap_factor * period]
+    share = float(np.mean(np.abs(within - period) <= 0.05 * period)) if within.size else 0.0
+    if share < REGULAR_SHARE:
+        notes.append(
+            f"only {share:.0%} of the periods between stamps are within 5 % of the nominal "
+            f"{period * unit_s * 1e3:.6g} ms: the stamps are irregular (two sensors or rates "
+            "mixed on one topic, or receive times?), so the rate and the curves may be wrong"
+        )
+    n_blocks = min(20, periods.size // 50)
+    if n_blocks >= 2:
+        blocks = np.array_split(periods, n_blocks)
+        medians = np.array([float(np.median(b)) for b in blocks])
+        first = medians[0]
+        off = np.flatnonzero((medians > RATE_CHANGE * first) | (medians < first / RATE_CHANGE))
+        if off.size and first > 0:
+            k = int(off[0])
+            start = round(k * time_s.size / n_blocks)
+            when = float(time_s[min(start, time_s.size - 1)] - time_s[0])
+            rates = (1.0 / (first * unit_s), 1.0 / (medians[k] * unit_s))
+            notes.append(
+                f"the sample rate changes within the log, from {rates[0]:.6g} Hz to "
+                f"{rates[1]:.6g} Hz about {when:.6g} s in; the curves take "
+                f"{1.0 / (period * unit_s):.6g} Hz throughout and are biased: analyse the "
+                "parts apart"
+            )
+    return notes
 
 
 def uniform_time(

@@ -46,9 +46,12 @@ def test_partial_last_line_is_dropped_with_a_warning(tmp_path: Path) -> None:
     log = read_log(path)
     assert log.gyro is not None and log.gyro.timing.n_samples == 3
     assert "incomplete last line" in log.warnings[0]
-    # a complete last line without a final newline is kept
-    path.write_text("t,gx,gy,gz\n0,1,2,3\n0.1,1,2,3\n0.2,1,2,3")
-    assert gyro_of(read_log(path)).timing.n_samples == 3
+    # so is a last line that parses but has no final newline: it may be cut inside a number
+    # (1.25e-05 cut to 1.25 parses and would be a spike of 10^5 sigma at the end)
+    path.write_text("t,gx,gy,gz\n0,1,2,3\n0.1,1,2,3\n0.2,1,2,3\n0.3,1,2,3")
+    log = read_log(path)
+    assert gyro_of(log).timing.n_samples == 3
+    assert "the file does not end with a newline" in log.warnings[0]
 
 
 def test_other_delimiters(tmp_path: Path) -> None:

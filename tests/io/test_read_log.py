@@ -35,10 +35,13 @@ def test_directory_and_unknown_content_name_the_formats(tmp_path: Path) -> None:
     text = message(info)
     assert str(tmp_path) in text and "CSV text (.csv, .txt)" in text and "Parquet" in text
     binary = tmp_path / "log.bag"
-    binary.write_bytes(b"#ROSBAG V1.2\n\x00\x01\x02\xff" * 10)
+    binary.write_bytes(b"\x00\x01\x02\xff" * 10)
     with pytest.raises(LogFormatError, match="its name says ROS 1 bag but its content") as info:
         read_log(binary)
     assert str(binary) in message(info) and "Parquet (.parquet, .pq)" in message(info)
+    binary.write_bytes(b"#ROSBAG V1.2\n\x00\x01\x02\xff" * 10)  # another version: say so
+    with pytest.raises(LogFormatError, match=r"a ROS bag of version 1\.2; .*rosbag fix"):
+        read_log(binary)
     fake = tmp_path / "fake.parquet"
     fake.write_bytes(b"\x00\x01garbage")
     with pytest.raises(LogFormatError, match="its name says Parquet but its content does not"):

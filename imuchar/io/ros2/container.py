@@ -234,6 +234,8 @@ class Ros2BagContainer:
         return path
 
     def _connect(self, file: _File) -> sqlite3.Connection:
+        if file.path.stat().st_size == 0:  # sqlite would take it for a new, empty database
+            raise _Damage(self._damage_line(file, "the file is empty (0 bytes)"))
         path = self._readable(file)
         return _connect(path, path in self._journaled)
 

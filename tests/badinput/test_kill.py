@@ -1,0 +1,120 @@
+"""A run killed at any moment leaves each output either as it was or complete and new, and a
+Ctrl-C leaves no temporary file behind.  The process is real (``python -m imuchar``) and
+killed with SIGINT (Ctrl-C) and SIGKILL at several moments of its run."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from imuchar.atomic import atomic_output
+from tests.badinput.helpers import run, still_log, write_format
+
+OLD_JSON = '{"old": true}\n'
+OLD_PNG = b"an old plot"
+PNG_END = b"IEND\xaeB`\x82"
+
+
+def _command(log: Path, folder: Path) -> list[str]:
+    return [sys.executable, "-m", "imuchar", "allan", str(log),
+            "--json", str(folder / "out.json"), "--plot", str(folder / "out.png")]  # fmt: skip
+
+
+def _fresh(folder: Path) -> None:
+    folder.mkdir(exist_ok=True)
+    (folder / "out.json").write_text(OLD_JSON)
+    (folder / "out.png").write_bytes(OLD_PNG)
+
+
+def _check(folder: Path, reference: dict[str, Any]) -> tuple[bool, bool]:
+    """Each output old or complete; returns whether each is new."""
+    text = (folder / "out.json").read_text()
+    new_json = text != OLD_JSON
+    if new_json:
+        assert json.loads(text) == reference
+    png = (folder / "out.png").read_bytes()
+    new_png = png != OLD_PNG
+    if new_png:
+        assert png.startswith(b"\x89PNG\r\n\x1a\n") and png.endswith(PNG_END)
+    return new_json, new_png
+
+
+def _temporaries(folder: Path) -> list[str]:
+    """What atomic_output leaves if killed before it can clean up: ``.NAME.XXXXXXXX.tmp``."""
+    return sorted(p.name for p in folder.iterdir() if p.name.endswith(".tmp"))
+
+
+@pytest.mark.slow
+def test_killed_at_any_moment_an_output_is_old_or_complete(tmp_path: Path) -> None:
+    log = write_format(still_log(120.0, rate_hz=200.0), tmp_path, "parquet")
+    full = tmp_path / "full"
+    _fresh(full)
+    start = time.monotonic()
+    done = subprocess.run(_command(log, full), capture_output=True, timeout=60)
+    length = time.monotonic() - start
+    assert done.returncode == 0, done.stderr
+    reference = json.loads((full / "out.json").read_text())
+    assert _check(full, reference) == (True, True) and _temporaries(full) == []
+
+    seen = []
+    moments = [(signal.SIGINT, 0.5), (signal.SIGKILL, 0.8), (signal.SIGINT, 0.95)]
+    for k, (sig, share) in enumerate(moments):
+        folder = tmp_path / f"run{k}"
+        _fresh(folder)
+        process = subprocess.Popen(_command(log, folder), stdout=subprocess.DEVNULL,
+                                   stderr=subprocess.PIPE)  # fmt: skip
+        time.sleep(share * length)
+        process.send_signal(sig)
+        _, stderr = process.communicate(timeout=60)
+        seen.append(_check(folder, reference))
+        if sig == signal.SIGINT:
+            # 130 from imuchar's handler; -2 when Python itself re-raises SIGINT at exit
+            # (a KeyboardInterrupt that passed through an exec() of a string, as numpy's and
+            # scipy's lazy imports do): a shell shows both as 130.
+            assert process.returncode in (130, -signal.SIGINT, 0), stderr
+            assert b"Traceback" not in stderr
+            assert _temporaries(folder) == []
+        else:
+            assert process.returncode in (-signal.SIGKILL, 0)
+            # A SIGKILL cannot be cleaned up after: at most one hidden temporary per output,
+            # beside it, named after it.
+            assert all(n.startswith((".out.json.", ".out.png.")) for n in _temporaries(folder))
+    assert len(seen) == 3, seen
+
+
+def test_an_error_while_writing_leaves_the_old_file(tmp_path: Path) -> None:
+    target = tmp_path / "out.json"
+    target.write_text(OLD_JSON)
+    with pytest.raises(KeyboardInterrupt), atomic_output(target) as tmp:
+        tmp.write_text('{"half": ')
+        raise KeyboardInterrupt
+    assert target.read_text() == OLD_JSON and _temporaries(tmp_path) == []
+
+
+def test_ctrl_c_while_the_plot_is_saved_keeps_the_json_and_the_old_plot(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Outputs are written one after the other, each atomically: a Ctrl-C while the plot is
+    saved leaves the new JSON (complete) and the old plot."""
+    import imuchar.plot.allan
+
+    log = write_format(still_log(60.0), tmp_path, "csv")
+    _fresh(tmp_path)
+
+    def save_figure(fig: Any, path: str, fmt: str) -> None:
+        Path(path).write_bytes(b"\x89PNG half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(imuchar.plot.allan, "save_figure", save_figure)
+    result = run("allan", log, "--json", tmp_path / "out.json", "--plot", tmp_path / "out.png")
+    assert result.code == 130 and result.stderr.endswith("\nimuchar: interrupted\n")
+    assert json.loads((tmp_path / "out.json").read_text())["schema"] == "imuchar.allan/1"
+    assert (tmp_path / "out.png").read_bytes() == OLD_PNG
+    assert _temporaries(tmp_path) == []
