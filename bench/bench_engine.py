@@ -37,6 +37,7 @@ else:
 print(tracemalloc.get_traced_memory()[1] / 1e6)
 """
 
+
 def _best(func, repeat: int) -> float:
     times = []
     for _ in range(repeat):
