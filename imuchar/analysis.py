@@ -119,6 +119,11 @@ def analyse_channel(
         edges = [0, *starts, y.size]
         a, b = max(itertools.pairwise(edges), key=lambda e: e[1] - e[0])
         y = y[a:b]
+    mean = float(np.mean(y))
+    if y.size and y.min() == y.max():
+        # A stuck channel: its curve is exactly zero (a constant that is not exact in binary
+        # would leave round-off of 1e-17 in the phase, and terms fitted to it).
+        y = np.zeros_like(y)
     curve = allan_deviation(
         y, rate, taus=taus, estimator=estimator, confidence=confidence, segments=segments
     )
@@ -130,7 +135,7 @@ def analyse_channel(
         )  # fmt: skip
     fit = fit_noise(fitted_curve, method=method)
     return ChannelAnalysis(
-        name, series.sensor, series.unit, float(np.mean(y)), curve, fit, spikes,
+        name, series.sensor, series.unit, mean, curve, fit, spikes,
         outliers == "remove" and spikes.index.size > 0,
     )  # fmt: skip
 

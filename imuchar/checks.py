@@ -31,6 +31,9 @@ SPIKE_SIGMAS = 12.0
 #: A run of samples at the channel's extreme counts as clipping when the extreme lies beyond
 #: this many robust sigmas from the median.
 CLIP_SIGMAS = 6.0
+#: An extreme held by this many times more samples than the nearest value inside it is a
+#: pile-up at the sensor's range, even when the range is inside the noise.
+PILE_UP = 10
 #: At most this many points estimate a robust sigma (a strided subsample: the median of
 #: absolute deviations of 16,384 points is within about 1 % of the whole's, which the
 #: thresholds do not need, and it keeps the checks cheap on long logs).
@@ -127,32 +130,49 @@ def remove_spikes(y: FloatArray, index: npt.NDArray[np.int64]) -> FloatArray:
 
 
 def clipping(series: SensorSeries) -> list[str]:
-    """A warning per axis that sits at its extreme in a run of samples (a saturated sensor)."""
+    """A warning per axis that sits at its extreme in a run of samples (a saturated sensor).
+
+    An extreme held by 3 or more samples is clipping when it lies beyond
+    :data:`CLIP_SIGMAS` robust sigmas from the median (knocks that drove the sensor to its
+    range), or when it is a pile-up: at least 0.1 % of the samples, and
+    :data:`PILE_UP` times as many as the nearest value inside it (a range inside the noise).
+    """
     data = series.data
-    if data.shape[0] < 100:
+    n = data.shape[0]
+    if n < 100:
         return []
-    # per column: numpy's reduction along axis 0 of an (n, 3) array is 5x slower
-    highs = [float(data[:, k].max()) for k in range(data.shape[1])]
-    lows = [float(data[:, k].min()) for k in range(data.shape[1])]
     rows = _rows(series)
     out = []
     for k, name in enumerate(series.channel_names):
+        y = data[:, k]
         sigma = robust_sigma(rows[:, k])
         if not sigma > 0.0:
             continue
         centre = float(np.median(rows[:, k]))
         lines = []
-        for label, value in (("maximum", float(highs[k])), ("minimum", float(lows[k]))):
-            if abs(value - centre) <= CLIP_SIGMAS * sigma:
+        for label, value in (("maximum", float(y.max())), ("minimum", float(y.min()))):
+            count = int(np.count_nonzero(y == value))
+            if count < 3:
                 continue
-            count = int(np.count_nonzero(data[:, k] == value))
-            if count >= 3:
+            if abs(value - centre) > CLIP_SIGMAS * sigma:
                 lines.append(f"{count} samples at its {label} {value:.6g} {series.unit}")
+            elif count >= max(10, n // 1000):
+                inside = y[y < value] if label == "maximum" else y[y > value]
+                if inside.size == 0:
+                    continue
+                nearest = float(inside.max() if label == "maximum" else inside.min())
+                beside = int(np.count_nonzero(inside == nearest))
+                if count >= PILE_UP * beside:
+                    lines.append(
+                        f"{count} samples ({100.0 * count / n:.2g} %) at its {label} "
+                        f"{value:.6g} {series.unit}, against {beside} at the nearest value "
+                        "inside it"
+                    )
         if lines:
             out.append(
-                f"{name}: {' and '.join(lines)}, far outside its noise: the sensor saturated "
-                "(clipped at its range)?  The Allan terms are biased where it did; use a "
-                "stiller record or a larger range"
+                f"{name}: {' and '.join(lines)}: the sensor saturated (clipped at its "
+                "range)?  The Allan terms are biased where it did; use a stiller record or a "
+                "larger range"
             )
     return out
 

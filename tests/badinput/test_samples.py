@@ -94,12 +94,6 @@ def test_a_stuck_channel_is_named_and_the_others_are_right(tmp_path: Path, fmt: 
         assert _n(channels[k]) == pytest.approx(white_n(log.gyro.data[:, k], 100.0), rel=0.05)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="imuchar/analysis.py finds a stuck channel by a zero deviation; a constant that is "
-    "not exact in binary (0.0125) leaves round-off in the phase (deviation ~1e-17), so it is "
-    "not named; np.ptp(y) == 0 would be exact",
-)
 def test_a_stuck_channel_at_a_value_not_exact_in_binary(tmp_path: Path) -> None:
     def stuck(d: np.ndarray) -> np.ndarray:
         d[:, 2] = 0.0125
@@ -125,12 +119,6 @@ def test_a_saturated_channel_is_reported(tmp_path: Path) -> None:
     assert any("9 samples at its minimum -0.3 rad/s" in w for w in warnings)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="imuchar/checks.py clipping() needs the extreme beyond 6 robust sigmas; a sensor "
-    "clipped inside its noise piles a third of its samples at the range and is not named "
-    "(a pile-up test: count at the extreme >> count just inside it, would find it)",
-)
 def test_a_channel_clipped_inside_its_noise_is_reported(tmp_path: Path) -> None:
     def clip(d: np.ndarray) -> np.ndarray:
         d[:, 0] = np.clip(d[:, 0], -0.01, 0.01)  # the noise is 0.02 rad/s
