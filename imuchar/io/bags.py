@@ -115,24 +115,26 @@ def choose_topics(
 class _Growing:
     """Arrays filled batch by batch; preallocated from the index count, grown if it was off."""
 
-    def __init__(self, expected: int, width: int) -> None:
+    def __init__(self, expected: int, n_sensors: int) -> None:
         n = max(expected, 1024)
         self.stamp = np.empty(n, dtype=np.int64)
         self.log = np.empty(n, dtype=np.int64)
-        self.values = np.empty((n, width), dtype=np.float64)
+        # one (n, 3) array per sensor: the series take them as they are, without a copy
+        self.vectors = [np.empty((n, 3), dtype=np.float64) for _ in range(n_sensors)]
         self.size = 0
 
     def extend(self, stamp: npt.NDArray[np.int64], log: npt.NDArray[np.int64],
-               values: npt.NDArray[np.float64]) -> None:  # fmt: skip
+               vectors: list[npt.NDArray[np.float64]]) -> None:  # fmt: skip
         end = self.size + stamp.size
         if end > self.stamp.size:
             grow = max(end, int(self.stamp.size * 1.5))
             self.stamp = np.resize(self.stamp, grow)
             self.log = np.resize(self.log, grow)
-            self.values = np.resize(self.values, (grow, self.values.shape[1]))
+            self.vectors = [np.resize(v, (grow, 3)) for v in self.vectors]
         self.stamp[self.size : end] = stamp
         self.log[self.size : end] = log
-        self.values[self.size : end] = values
+        for mine, given in zip(self.vectors, vectors, strict=True):
+            mine[self.size : end] = given
         self.size = end
 
 
@@ -218,7 +220,7 @@ def read_container(
     if min(counts) >= 0:  # the index gives every count
         axes = sum(3 * len(w.sensors) for w in wanted)
         check_memory(path, max(counts), axes, one_sensor=sensor is not None)
-    store = {name: _Growing(w.topic.count, 3 * len(w.sensors)) for name, w in infos.items()}
+    store = {name: _Growing(w.topic.count, len(w.sensors)) for name, w in infos.items()}
     advance = _progress(container, progress)
     md5_of = getattr(container, "md5", None)  # ROS 1 bags know each connection's MD5 sum
     position = 0
@@ -238,11 +240,11 @@ def read_container(
             )
             if w.topic.msgtype == VECTOR3_STAMPED:
                 assert decoded.vector is not None
-                values = decoded.vector
+                vectors = [decoded.vector]
             else:
                 parts = {"gyro": decoded.angular_velocity, "accel": decoded.linear_acceleration}
-                values = np.hstack([parts[s] for s in w.sensors])  # type: ignore[misc]
-            store[batch.topic].extend(decoded.stamp_ns, decoded.log_time_ns, values)
+                vectors = [parts[s] for s in w.sensors]  # type: ignore[misc]
+            store[batch.topic].extend(decoded.stamp_ns, decoded.log_time_ns, vectors)
             position = batch.position
             advance(position)
         if interrupted():  # a library turned Ctrl-C into an error of its own, then a warning
@@ -275,10 +277,19 @@ def read_container(
             warnings.append(f"{name}: every header.stamp is zero; using the log time instead")
             stamps = got.log[: got.size]
             time_source = "log"
-        values = got.values[: got.size]
-        bad = ~np.isfinite(values).all(axis=1)
-        with np.errstate(invalid="ignore"):
-            absurd = (np.abs(values) > ABSURD_VALUE).any(axis=1) & ~bad
+        vectors = [v[: got.size] for v in got.vectors]
+        # Two plain reductions tell a clean log (NaN fails both comparisons); only a log
+        # that is not clean pays for the per-message masks.
+        clean = all(
+            bool(v.max() <= ABSURD_VALUE) and bool(v.min() >= -ABSURD_VALUE) for v in vectors
+        )
+        bad: npt.NDArray[np.bool_] = np.zeros(0, dtype=np.bool_)
+        absurd: npt.NDArray[np.bool_] = bad
+        if not clean:
+            values = np.hstack(vectors)
+            bad = ~np.isfinite(values).all(axis=1)
+            with np.errstate(invalid="ignore"):
+                absurd = (np.abs(values) > ABSURD_VALUE).any(axis=1) & ~bad
         if bad.any() or absurd.any():
             n_bad = int(bad.sum()) + int(absurd.sum())
             if n_bad >= bad.size - 1:
@@ -302,7 +313,7 @@ def read_container(
                     "data, no IMU measures that; they count as missing samples (gaps)"
                 )
             keep = ~(bad | absurd)
-            stamps, values = stamps[keep], values[keep]
+            stamps, vectors = stamps[keep], [v[keep] for v in vectors]
         if time == "header" and time_source == "header":
             hint = "try --time log (the receive time)"
         elif time == "header":  # fell back to the log time above
@@ -310,11 +321,13 @@ def read_container(
         else:
             hint = "try --time header (the sensor's stamps)"
         analysis = analyse_time_ns(stamps, label=f"{path}: {name}", hint=hint)
-        values = analysis.take(values)
         warnings.extend(f"{name}: {line}" for line in analysis.notes)
         warnings.extend(f"{name}: {line}" for line in timing_warnings(analysis.timing))
         for k, sensor in enumerate(w.sensors):
-            data = np.ascontiguousarray(values[:, 3 * k : 3 * k + 3])
+            data = analysis.take(vectors[k])
+            base = data.base
+            if isinstance(base, np.ndarray) and base.shape[0] > data.shape[0]:
+                data = data.copy()  # a view of a larger growing array: keep only the samples
             scale = _unit_scale(sensor, gyro_unit if sensor == "gyro" else accel_unit)
             if scale != 1.0:
                 data *= scale
