@@ -287,7 +287,7 @@ def read_container(
         absurd: npt.NDArray[np.bool_] = bad
         if not clean:
             values = np.hstack(vectors)
-            bad = ~np.isfinite(values).all(axis=1)
+            bad = np.asarray(~np.isfinite(values).all(axis=1))
             with np.errstate(invalid="ignore"):
                 absurd = (np.abs(values) > ABSURD_VALUE).any(axis=1) & ~bad
         if bad.any() or absurd.any():
