@@ -1,6 +1,7 @@
 """Engine benchmark: overlapping Allan deviation at octave taus against allantools.oadev.
 
 Run:  python bench/bench_engine.py [--samples 10000000] [--repeat 3]
+      python bench/bench_engine.py --scale 100000000     (the engine against one numpy pass)
 
 Both run in this process on the same data; the ratio is what counts (absolute times vary with
 the machine).  Peak memory of each is measured in a fresh child process with tracemalloc
@@ -58,7 +59,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=10_000_000)
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument(
+        "--scale", type=int, metavar="N",
+        help="instead: the overlapping curve of N samples at 10 taus per decade against one "
+        "numpy pass over the data per tau (x[: N - 2m].sum())",
+    )  # fmt: skip
     args = parser.parse_args()
+    if args.scale:
+        _scale(args.scale)
+        return
 
     import allantools
 
@@ -100,6 +109,29 @@ def main() -> None:
         print(f"{name:<28}{t:9.3f}{t_peer / t:9.2f}x{_peak_mb(n, which):15.0f}")
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"peak memory of this process (all three runs): {peak:.0f} MB")
+
+
+def _scale(n: int) -> None:
+    """The issue-6 engine target: within 3x of one numpy pass over the data per tau."""
+    from imuchar.allan.estimators import phase_from_rate, variances
+    from imuchar.allan.taus import tau_grid
+
+    y = np.random.default_rng(0).standard_normal(n)
+    x = phase_from_rate(y, 0.01)
+    del y
+    ms = tau_grid(10, 100.0, n).m
+    t0 = time.perf_counter()
+    variances("overlapping", x, ms, 0.01)
+    engine = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    for m in ms:
+        x[: n - 2 * int(m)].sum()
+    one_pass = time.perf_counter() - t0
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"overlapping ADEV, {ms.size} taus (10 per decade), {n:,} samples")
+    print(f"engine {engine:.2f} s; one numpy pass per tau {one_pass:.2f} s; "
+          f"ratio {engine / one_pass:.2f}x; peak resident {peak:.0f} MB "
+          f"(data and phase {2 * n * 8 / 1e6:.0f} MB)")  # fmt: skip
 
 
 if __name__ == "__main__":
