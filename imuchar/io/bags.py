@@ -148,14 +148,17 @@ def _progress(container: Container, enabled: bool) -> Callable[[int], None]:
         total=container.size_bytes, unit="B", unit_scale=True, delay=PROGRESS_DELAY_S,
         desc=f"reading {container.path}", file=sys.stderr, leave=False,
     )  # fmt: skip
-    state = {"last": 0}
+    state = {"last": 0, "open": True}
 
     def update(position: int) -> None:
+        if not state["open"]:
+            return
         if position > state["last"]:
             bar.update(position - state["last"])
             state["last"] = position
         if position >= container.size_bytes:
             bar.close()
+            state["open"] = False
 
     return update
 
