@@ -7,7 +7,6 @@ A table is one time column and gyro and/or accelerometer columns, chosen by
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from typing import Any, Literal
 
 import numpy as np
@@ -79,14 +78,19 @@ def _analyse_column(raw: npt.NDArray[Any], unit: str | None, label: str) -> Time
 def build_log(
     label: str,
     fmt: TableFormat,
-    columns: Mapping[str, pd.Series],
+    columns: dict[str, pd.Series],
     selection: Selection,
     opts: TableOptions,
     notes: list[str],
     *,
     unterminated: bool,
 ) -> ImuLog:
-    """The ImuLog of the selected columns: checks, units, time analysis."""
+    """The ImuLog of the selected columns: checks, units, time analysis.
+
+    ``columns`` is consumed: each sensor column is let go once it is copied into its sensor's
+    (n, 3) array, so that the peak memory is one sensor's samples above the columns, not the
+    columns twice.
+    """
     n_rows = len(next(iter(columns.values())))
     if n_rows == 0:
         dropped = " (the only data line was incomplete)" if notes else ""
@@ -216,7 +220,8 @@ def build_log(
         unit = option or ch.unit or SENSOR_UNITS[sensor][0]
         data = np.empty((n_rows, len(ch.columns)), dtype=np.float64)
         for i, c in enumerate(ch.columns):
-            data[:, i] = values[c]
+            data[:, i] = values.pop(c)
+            columns.pop(c, None)
         if UNIT_SCALE[unit] != 1.0:
             data *= UNIT_SCALE[unit]
         sensors[sensor] = SensorSeries(
