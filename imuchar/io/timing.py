@@ -241,7 +241,10 @@ def _analyse(
             f"{hint}"
         )
 
-    median = float(np.median(periods))
+    # The median of a strided sample of at most about 2^20 periods: the nominal period is
+    # then refined by the mean of all the periods within 5 % of it, so the exact median is not
+    # needed, and at 10^7 stamps the full one (a partition of a copy) cost 0.3 s.
+    median = float(np.median(periods[:: max(1, periods.size >> 20)]))
     # The nominal period is the median, refined by the mean of the periods within 5 % of it:
     # stamps quantised to a clock tick (or epoch seconds in float64, 0.24 us apart) alternate
     # between two periods, and the median alone picks one of them.
