@@ -280,6 +280,7 @@ def read_container(
             warnings.append(f"{name}: every header.stamp is zero; using the log time instead")
             stamps = got.log[: got.size]
             time_source = "log"
+        got.stamp = got.log = stamps  # the unused stamps let go (115 MB per 10^7 messages)
         vectors = [v[: got.size] for v in got.vectors]
         # Two plain reductions tell a clean log (NaN fails both comparisons); only a log
         # that is not clean pays for the per-message masks.

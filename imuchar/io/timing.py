@@ -190,7 +190,11 @@ def ns_to_s(time_ns: npt.ArrayLike) -> npt.NDArray[np.float64]:
         s.
     """
     whole, part = np.divmod(np.asarray(time_ns, dtype=np.int64), 10**9)
-    return whole.astype(np.float64) + part.astype(np.float64) / 1e9
+    out = part.astype(np.float64)
+    del part
+    np.divide(out, 1e9, out=out)
+    np.add(out, whole, out=out, casting="unsafe")  # whole < 2^53: exact in float64
+    return out
 
 
 def _analyse(
