@@ -109,6 +109,18 @@ def write_mcap(
     return target
 
 
+#: Messages laid out at a time by the writer.
+_WRITE_BLOCK = 1 << 18
+
+
+def _part(stream: MessageStream, lo: int, hi: int) -> MessageStream:
+    """Messages ``lo`` to ``hi`` (excluded) of a stream."""
+    return MessageStream(
+        stream.topic, stream.msgtype, stream.stamp_ns[lo:hi],
+        {f: None if v is None else v[lo:hi] for f, v in stream.vectors.items()},
+    )  # fmt: skip
+
+
 def _payload(stream: MessageStream, ros1: bool) -> tuple[bytes, int]:
     """The stream's messages serialized back to back, and the size of each."""
     if ros1:
@@ -167,23 +179,33 @@ def _write_streams(
         schema = writer.register_schema(name, "ros1msg" if ros1 else "ros2msg", definition.encode())
         metadata = {"md5sum": md5} if ros1 else {}
         channels.append(writer.register_channel(stream.topic, encoding, schema, metadata))
-    # Every message serialized at once with numpy; the first checked against rosbags'.
-    payloads = [_payload(stream, ros1) for stream in streams]
-    for stream, (payload, size) in zip(streams, payloads, strict=True):
+    # The messages are laid out with numpy a block at a time (the first checked against
+    # rosbags' serializer), so that a day at 1 kHz never holds all its bytes at once.
+    for stream in streams:
         if stream.stamp_ns.size:
+            payload, size = _payload(_part(stream, 0, 1), ros1)
             reference = bytes(serialize(_message(store, stream, 0, ros1), stream.msgtype))
-            if bytes(payload[:size]) != reference:
+            if payload != reference:
                 raise AssertionError(f"the numpy layout of {stream.msgtype} is not rosbags'")
     # Messages go out in receive order: the running maximum of each stream's stamps, so that
     # stamps written out of order (or repeated) stay as they were, as a driver would log them.
     received = [np.maximum.accumulate(s.stamp_ns) for s in streams]
     order = np.argsort(np.concatenate(received), kind="stable")
-    which = np.concatenate([np.full(s.stamp_ns.size, k) for k, s in enumerate(streams)])
-    index = np.concatenate([np.arange(s.stamp_ns.size) for s in streams])
-    log_ns = (np.concatenate(received) + 1_000_000)[order].tolist()
-    views = [memoryview(p) for p, _ in payloads]
-    sizes = [size for _, size in payloads]
-    for t, k, i in zip(log_ns, which[order].tolist(), index[order].tolist(), strict=True):
-        at = i * sizes[k]
-        writer.add_message(channels[k], t, views[k][at : at + sizes[k]], t, i)
+    which = np.concatenate([np.full(s.stamp_ns.size, k) for k, s in enumerate(streams)])[order]
+    index = np.concatenate([np.arange(s.stamp_ns.size) for s in streams])[order]
+    log_ns = (np.concatenate(received) + 1_000_000)[order]
+    for start in range(0, order.size, _WRITE_BLOCK):
+        stop = min(start + _WRITE_BLOCK, order.size)
+        ks, ids = which[start:stop], index[start:stop]
+        views, first = {}, {}
+        for k in np.unique(ks).tolist():
+            mine = ids[ks == k]  # increasing and consecutive: a stream keeps its order
+            lo, hi = int(mine[0]), int(mine[-1]) + 1
+            payload, size = _payload(_part(streams[k], lo, hi), ros1)
+            views[k], first[k] = (memoryview(payload), size), lo
+        for t, k, i in zip(log_ns[start:stop].tolist(), ks.tolist(), ids.tolist(), strict=True):
+            view, size = views[k]
+            at = (i - first[k]) * size
+            data: Any = view[at : at + size]  # mcap writes any buffer; bytes() would copy
+            writer.add_message(channels[k], t, data, t, i)
     writer.finish()  # type: ignore[no-untyped-call]
