@@ -162,6 +162,8 @@ def plan_streams(
 
 #: The frame_id every writer puts in the headers.
 FRAME_ID = "imu"
+#: The log (receive) time every writer records after each header stamp, ns.
+LOG_DELAY_NS = 1_000_000
 
 _ROS1_HEADER = [
     ("seq", "<u4"),

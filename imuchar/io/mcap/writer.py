@@ -13,6 +13,7 @@ from imuchar.errors import InputError, OutputError
 from imuchar.io.messages import IMU, VECTOR3_STAMPED, MessageEncoding
 from imuchar.io.streams import (
     FRAME_ID,
+    LOG_DELAY_NS,
     Clock,
     MessageStream,
     cdr_payload,
@@ -193,7 +194,7 @@ def _write_streams(
     order = np.argsort(np.concatenate(received), kind="stable")
     which = np.concatenate([np.full(s.stamp_ns.size, k) for k, s in enumerate(streams)])[order]
     index = np.concatenate([np.arange(s.stamp_ns.size) for s in streams])[order]
-    log_ns = (np.concatenate(received) + 1_000_000)[order]
+    log_ns = (np.concatenate(received) + LOG_DELAY_NS)[order]
     for start in range(0, order.size, _WRITE_BLOCK):
         stop = min(start + _WRITE_BLOCK, order.size)
         ks, ids = which[start:stop], index[start:stop]

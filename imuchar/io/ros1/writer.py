@@ -13,7 +13,7 @@ from imuchar.atomic import atomic_output
 from imuchar.errors import InputError, OutputError
 from imuchar.io.messages import IMU, VECTOR3_STAMPED
 from imuchar.io.ros1.records import COMPRESSIONS, Compression
-from imuchar.io.streams import Clock, plan_streams, ros1_rows
+from imuchar.io.streams import LOG_DELAY_NS, Clock, plan_streams, ros1_rows
 from imuchar.records import ImuLog
 
 if TYPE_CHECKING:
@@ -21,9 +21,8 @@ if TYPE_CHECKING:
 
 __all__ = ["write_ros1_bag"]
 
-_LOG_DELAY_NS = 1_000_000
 #: ROS 1 time: unsigned 32-bit seconds, for the stamps and the record times 1 ms after them.
-_ROS1_TIME = Clock("ROS 1 time", 2**32 * 1_000_000_000 - _LOG_DELAY_NS)
+_ROS1_TIME = Clock("ROS 1 time", 2**32 * 1_000_000_000 - LOG_DELAY_NS)
 
 
 def write_ros1_bag(
@@ -95,7 +94,7 @@ def write_ros1_bag(
         else:
             payloads.append(flat)
     stamps = [r["sec"].astype(np.int64) * 1_000_000_000 + r["nsec"] for _, _, r in streams]
-    times = np.concatenate(stamps) + _LOG_DELAY_NS
+    times = np.concatenate(stamps) + LOG_DELAY_NS
     which = np.concatenate([np.full(s.size, i) for i, s in enumerate(stamps)])
     rows_at = np.concatenate([np.arange(s.size) for s in stamps])
     order = np.argsort(times, kind="stable")

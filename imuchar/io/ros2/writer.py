@@ -14,13 +14,11 @@ import numpy.typing as npt
 
 from imuchar.errors import InputError, OutputError
 from imuchar.io.ros2.layout import Storage
-from imuchar.io.streams import Clock, cdr_payload, plan_streams
+from imuchar.io.streams import LOG_DELAY_NS, Clock, cdr_payload, plan_streams
 from imuchar.records import ImuLog
 
 __all__ = ["write_ros2_bag"]
 
-#: Log (receive) time written after each header stamp, ns.
-LOG_DELAY_NS = 1_000_000
 #: ROS 2 time (``builtin_interfaces/msg/Time``): signed 32-bit seconds.
 _ROS2_TIME = Clock("ROS 2 time", 2**31 * 1_000_000_000)
 
