@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import struct
-import zlib
 from collections.abc import Collection, Iterator
 from pathlib import Path
 from typing import BinaryIO
@@ -37,6 +36,7 @@ from imuchar.io.mcap.records import (
     _Schema,
     _Statistics,
     _Summary,
+    crc32,
 )
 from imuchar.io.mcap.walk import _FileView, _FileWalk
 from imuchar.io.messages import RawBatch, TopicInfo, normalise_type
@@ -184,7 +184,7 @@ class McapContainer:
             return _Summary(footer_at, footer=True)
         file.seek(start)
         data = file.read(footer_at - start)
-        if crc and zlib.crc32(tail[:25], zlib.crc32(data)) != crc:
+        if crc and crc32(tail[:25], crc32(data)) != crc:
             self._warn("the summary section failed its CRC; read the file linearly instead")
             return _Summary(footer_at, footer=True)  # the walk stops at the data-end record
         summary = _Summary(start, footer=True)

@@ -15,7 +15,12 @@ import numpy as np
 import numpy.typing as npt
 import zstandard
 
-__all__ = ["MAGIC"]
+try:  # ISA-L's CRC-32: 5x zlib's on this machine (10 against 1.9 GB/s), the same values
+    from isal.isal_zlib import crc32
+except ImportError:  # pragma: no cover - a platform isal has no wheel for
+    from zlib import crc32
+
+__all__ = ["MAGIC", "crc32"]
 
 MAGIC = b"\x89MCAP0\r\n"
 """The 8 bytes an MCAP file starts and ends with."""

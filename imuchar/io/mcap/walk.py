@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import io
 import mmap
-import zlib
 from collections.abc import Generator, Iterator
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, BinaryIO
@@ -39,6 +38,7 @@ from imuchar.io.mcap.records import (
     _Summary,
     _u64,
     _walk_records,
+    crc32,
 )
 
 if TYPE_CHECKING:
@@ -333,7 +333,7 @@ class _FileWalk:
                 f"says; skipped {lost} ({span})"
             )
             return None
-        if crc and not cut and zlib.crc32(records) != crc:
+        if crc and not cut and crc32(records) != crc:
             self.warn(f"the chunk at byte {pos} failed its CRC; skipped {lost} ({span})")
             return None
         walk = _walk_records(records, 0, len(records), hints, False)
