@@ -188,10 +188,12 @@ def _identify(z: FloatArray, dmax: int) -> int | None:
         return None
     for d in range(dmax + 1):
         centred = z - z.mean()
-        power = float(np.dot(centred, centred))
+        # einsum, not np.dot: OpenBLAS runs a dot of 2^16 points on every core, measured 8 ms
+        # against 43 us when the other core is busy (and a few times slower when it is not).
+        power = float(np.einsum("i,i->", centred, centred))
         if not power > 0.0:
             return None
-        r1 = float(np.dot(centred[:-1], centred[1:])) / power
+        r1 = float(np.einsum("i,i->", centred[:-1], centred[1:])) / power
         if r1 <= -1.0 + 1e-12:
             return 2  # perfectly alternating: as blue as the method can see
         delta = r1 / (1.0 + r1)
@@ -491,7 +493,7 @@ def _basic_sum(kernel: _Kernel, j_last: int, n_terms: int, stride: int) -> float
     nodes = _nodes(j_last, stride)
     f = (1.0 - nodes / n_terms) * kernel.sz(nodes / stride) ** 2
     steps = np.diff(nodes)
-    trapezoid = 0.5 * float(np.dot(steps, f[:-1] + f[1:]))
+    trapezoid = 0.5 * float(np.einsum("i,i->", steps, f[:-1] + f[1:]))  # see _identify
     return 2.0 * trapezoid
 
 
