@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -48,6 +49,9 @@ _CHECK_MIN_SAMPLES = 100
 _CHECK_POINTS = 1 << 17
 """Those checks look at a strided sample of at most about this many periods."""
 
+_BLOCK = 1 << 20
+"""Stamps converted or averaged at a time, so that no step makes a full-size temporary."""
+
 
 @dataclass(frozen=True)
 class TimeAnalysis:
@@ -55,6 +59,10 @@ class TimeAnalysis:
 
     Attributes
     ----------
+    kept_index : ndarray of intp, shape (m,), or None
+        What :attr:`keep` is when samples were sorted or dropped; None when every stamp is
+        kept in its order (then :attr:`keep` is made only if asked for: at 1.4e7 stamps an
+        ``arange`` is 115 MB that no reader needs).
     keep : ndarray of intp, shape (m,)
         Indices into the original stamps (and samples) to keep, in increasing time: the stable
         sort order with repeated stamps dropped (the first sample of each stamp is kept).
@@ -68,10 +76,17 @@ class TimeAnalysis:
         that changes within the log.
     """
 
-    keep: npt.NDArray[np.intp]
+    kept_index: npt.NDArray[np.intp] | None
     time_s: npt.NDArray[np.float64]
     timing: Timing
     notes: tuple[str, ...] = ()
+
+    @cached_property
+    def keep(self) -> npt.NDArray[np.intp]:
+        """Indices of the kept stamps (see the class notes)."""
+        if self.kept_index is not None:
+            return self.kept_index
+        return np.arange(self.time_s.size, dtype=np.intp)
 
     @property
     def reordered(self) -> bool:
@@ -189,12 +204,27 @@ def ns_to_s(time_ns: npt.ArrayLike) -> npt.NDArray[np.float64]:
     ndarray of float64, shape (n,)
         s.
     """
-    whole, part = np.divmod(np.asarray(time_ns, dtype=np.int64), 10**9)
-    out = part.astype(np.float64)
-    del part
-    np.divide(out, 1e9, out=out)
-    np.add(out, whole, out=out, casting="unsafe")  # whole < 2^53: exact in float64
+    ns = np.asarray(time_ns, dtype=np.int64)
+    out = np.empty(ns.shape, dtype=np.float64)
+    flat_ns, flat_out = ns.reshape(-1), out.reshape(-1)
+    for start in range(0, flat_ns.size, _BLOCK):  # in blocks: no full-size temporaries
+        whole, part = np.divmod(flat_ns[start : start + _BLOCK], 10**9)
+        block = flat_out[start : start + _BLOCK]
+        np.divide(part, 1e9, out=block)
+        np.add(block, whole, out=block, casting="unsafe")  # whole < 2^53: exact in float64
     return out
+
+
+def _mean_within(periods: npt.NDArray[Any], centre: float, tolerance: float) -> float:
+    """Mean of the ``periods`` within ``tolerance`` of ``centre`` (``centre`` if there are
+    none), a block at a time."""
+    total, count = 0.0, 0
+    for start in range(0, periods.size, _BLOCK):
+        block = periods[start : start + _BLOCK]
+        near = block[np.abs(block - centre) <= tolerance]
+        total += float(np.sum(near, dtype=np.float64))
+        count += near.size
+    return total / count if count else centre
 
 
 def _analyse(
@@ -223,22 +253,24 @@ def _analyse(
     if notes:
         steps = np.diff(t)
     n_out_of_order = int(np.count_nonzero(steps < 0))
+    order: npt.NDArray[np.intp] | None = None  # None: the identity, never built
     if n_out_of_order:
         order = np.argsort(t, kind="stable")
         ordered = t[order]
         steps = np.diff(ordered)
     else:
-        order = np.arange(t.size, dtype=np.intp)
         ordered = t
     repeated = steps == 0
     n_duplicates = int(np.count_nonzero(repeated))
+    keep = order
     if n_duplicates:
         first = np.concatenate(([True], ~repeated))
-        keep = order[first]
+        keep = np.flatnonzero(first) if order is None else order[first]
         kept = ordered[first]
         periods = steps[~repeated]
     else:
-        keep, kept, periods = order, ordered, steps
+        kept, periods = ordered, steps
+    del repeated
     if kept.size < 2:
         raise LogError(
             f"time never advances in {label}: all {t.size} stamps equal {t[0].item()!r}{unit}; "
@@ -252,8 +284,7 @@ def _analyse(
     # The nominal period is the median, refined by the mean of the periods within 5 % of it:
     # stamps quantised to a clock tick (or epoch seconds in float64, 0.24 us apart) alternate
     # between two periods, and the median alone picks one of them.
-    regular = periods[np.abs(periods - median) <= 0.05 * median]
-    period = float(np.mean(regular, dtype=np.float64)) if regular.size else median
+    period = _mean_within(periods, median, 0.05 * median)
     unit_s = 1e-9 if in_ns else 1.0
     time_s = ns_to_s(kept) if in_ns else np.array(kept, dtype=np.float64)
     long = np.flatnonzero(periods > gap_factor * period)
@@ -278,7 +309,7 @@ def _analyse(
         gaps=gaps,
         rate_from="timestamps",
     )
-    return TimeAnalysis(keep=keep, time_s=time_s, timing=timing, notes=tuple(notes))
+    return TimeAnalysis(kept_index=keep, time_s=time_s, timing=timing, notes=tuple(notes))
 
 
 def _rebase_resets(
@@ -414,7 +445,7 @@ def uniform_time(
         duration_s=float(time_s[-1]),
         rate_from="option",
     )
-    return TimeAnalysis(keep=np.arange(n_samples, dtype=np.intp), time_s=time_s, timing=timing)
+    return TimeAnalysis(kept_index=None, time_s=time_s, timing=timing)
 
 
 def timing_warnings(timing: Timing) -> tuple[str, ...]:
