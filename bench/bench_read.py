@@ -1,6 +1,6 @@
 """End to end on an MCAP log: `imuchar allan` against `dedrunk noise` and rosbags' per-message path.
 
-Run:  python bench/bench_read.py [--minutes 60] [--rate 200] [--repeat 3] [--keep DIR]
+Run:  python bench/bench_read.py [--minutes 60] [--rate 200] [--repeat 3] [--keep DIR] [--log LOG]
 
 One synthetic still log (made by `imuchar simulate`, 200 Hz for an hour by default: 720,000
 sensor_msgs/Imu messages, zstd chunks) is analysed by
@@ -17,6 +17,7 @@ largest resident set of that process (ru_maxrss from wait4).  Ratios are against
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import subprocess
@@ -56,9 +57,23 @@ def _run(cmd: list[str]) -> tuple[float, float, int]:
     return wall, usage.ru_maxrss / 1024.0, proc.returncode
 
 
-def _best(cmd: list[str], repeat: int) -> tuple[float, float, int]:
-    runs = [_run(cmd) for _ in range(repeat)]
+def _best(runs: list[tuple[float, float, int]]) -> tuple[float, float, int]:
     return min(r[0] for r in runs), max(r[1] for r in runs), runs[-1][2]
+
+
+def _executable(name: str) -> str | None:
+    """``name`` beside this Python (a pyenv shim in front of it costs about 0.1 s a run)."""
+    beside = Path(sys.executable).with_name(name)
+    return str(beside) if beside.is_file() else shutil.which(name)
+
+
+def _compile_imuchar() -> None:
+    """Bytecode for imuchar, as ``pip install`` writes it: an editable install on a machine
+    that sets PYTHONDONTWRITEBYTECODE would otherwise compile 30 modules (60 ms) every run."""
+    import imuchar
+
+    subprocess.run([sys.executable, "-m", "compileall", "-q", str(Path(imuchar.__file__).parent)],
+                   check=True, env={**os.environ, "PYTHONDONTWRITEBYTECODE": ""})  # fmt: skip
 
 
 def main() -> None:
@@ -67,12 +82,13 @@ def main() -> None:
     parser.add_argument("--rate", type=float, default=200.0)
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--keep", type=Path, help="Folder to keep (and reuse) the log in.")
+    parser.add_argument("--log", type=Path, help="Analyse this MCAP instead of making one.")
     parser.add_argument("--skip-per-message", action="store_true")
     args = parser.parse_args()
 
     folder = args.keep or Path(tempfile.mkdtemp(prefix="imuchar-bench-"))
     folder.mkdir(parents=True, exist_ok=True)
-    log = folder / f"still_{args.rate:g}hz_{args.minutes:g}min.mcap"
+    log = args.log or folder / f"still_{args.rate:g}hz_{args.minutes:g}min.mcap"
     if not log.exists():
         # A rate random walk strong enough that dedrunk finds its +1/2 region within an hour.
         subprocess.run(
@@ -81,25 +97,34 @@ def main() -> None:
              "--accel-k", "1.5e-4", "--truth", str(folder / "truth.json")],
             check=True, stdout=subprocess.DEVNULL,
         )  # fmt: skip
-    n = round(args.minutes * 60 * args.rate)
+    _compile_imuchar()
     size_mb = log.stat().st_size / 1e6
     out = folder / "out"
     out.mkdir(exist_ok=True)
     rows = []
     imuchar = [sys.executable, "-m", "imuchar", "allan", str(log), "--json", str(out / "a.json")]
-    rows.append(("imuchar allan (6 axes, OADEV + CI + fit)", *_best(imuchar, args.repeat)))
-    dedrunk = shutil.which("dedrunk")
-    if dedrunk:
-        cmd = [dedrunk, "noise", str(log), "-O", str(out / "dd.yaml"), "--csv",
-               str(out / "dd.csv"), "-y"]  # fmt: skip
-        rows.append(("dedrunk noise (Rust, non-overlapping)", *_best(cmd, args.repeat)))
+    dedrunk = _executable("dedrunk")
+    peer = [dedrunk, "noise", str(log), "-O", str(out / "dd.yaml"), "--csv",
+            str(out / "dd.csv"), "-y"] if dedrunk else None  # fmt: skip
+    # Alternate the two, so that a machine that speeds up or slows down meets both alike.
+    mine, theirs = [], []
+    for _ in range(args.repeat):
+        mine.append(_run(imuchar))
+        if peer:
+            theirs.append(_run(peer))
+    rows.append(("imuchar allan (6 axes, OADEV + CI + fit)", *_best(mine)))
+    if peer:
+        rows.append(("dedrunk noise (Rust, non-overlapping)", *_best(theirs)))
+        pairs = sorted(a[0] / b[0] for a, b in zip(mine, theirs, strict=True))
+        print(f"imuchar / dedrunk per alternating pair: {', '.join(f'{r:.2f}' for r in pairs)}")
     else:
         print("dedrunk not found: pip install dedrunk-cli")
     if not args.skip_per_message:
         cmd = [sys.executable, "-c", PER_MESSAGE, str(log)]
-        rows.append(("rosbags per-message read only", *_best(cmd, 1)))
+        rows.append(("rosbags per-message read only", *_best([_run(cmd)])))
+    n = json.loads((out / "a.json").read_text())["source"]["samples"]
     base = rows[0][1]
-    print(f"{log.name}: {n:,} sensor_msgs/Imu messages, {size_mb:.0f} MB (zstd)")
+    print(f"{log.name}: {n:,} sensor_msgs/Imu messages, {size_mb:.0f} MB")
     print(f"{'':44}{'wall s':>8}{'vs imuchar':>12}{'peak MB':>9}{'exit':>6}")
     for name, wall, peak, code in rows:
         print(f"{name:<44}{wall:8.2f}{wall / base:11.2f}x{peak:9.0f}{code:6d}")
