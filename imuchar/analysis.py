@@ -13,7 +13,7 @@ from imuchar.allan.estimators import Estimator
 from imuchar.allan.taus import TauSpec
 from imuchar.checks import (
     Spikes,
-    clipping,
+    channel_clipping,
     find_spikes,
     remove_spikes,
     spike_warning,
@@ -53,6 +53,9 @@ class ChannelAnalysis:
         Single-sample spikes found (:func:`imuchar.checks.find_spikes`).
     spikes_removed : bool
         Whether they were replaced by the mean of their neighbours before the analysis.
+    clipping : str or None
+        The warning if the channel sits at its extreme in a run of samples
+        (:func:`imuchar.checks.channel_clipping`).
     """
 
     name: str
@@ -63,6 +66,7 @@ class ChannelAnalysis:
     fit: NoiseFit
     spikes: Spikes | None = None
     spikes_removed: bool = False
+    clipping: str | None = None
 
 
 @dataclass(frozen=True)
@@ -107,7 +111,10 @@ def analyse_channel(
 ) -> ChannelAnalysis:
     """Curve and terms of one column of ``series`` (gaps and spikes handled as asked)."""
     y = np.ascontiguousarray(series.data[:, axis])  # one copy, then every pass is unit-stride
+    whole = y
     rate = series.timing.rate_hz
+    extremes = (float(y.max()), float(y.min())) if y.size else (0.0, 0.0)
+    clipped = channel_clipping(name, y, series.unit, extremes)
     spikes = find_spikes(name, y)
     if outliers == "remove" and spikes.index.size:
         y = remove_spikes(y, spikes.index)
@@ -120,7 +127,8 @@ def analyse_channel(
         a, b = max(itertools.pairwise(edges), key=lambda e: e[1] - e[0])
         y = y[a:b]
     mean = float(np.mean(y))
-    if y.size and y.min() == y.max():
+    stuck = extremes[0] == extremes[1] if y is whole else bool(y.min() == y.max())
+    if y.size and stuck:
         # A stuck channel: its curve is exactly zero (a constant that is not exact in binary
         # would leave round-off of 1e-17 in the phase, and terms fitted to it).
         y = np.zeros_like(y)
@@ -136,7 +144,7 @@ def analyse_channel(
     fit = fit_noise(fitted_curve, method=method)
     return ChannelAnalysis(
         name, series.sensor, series.unit, mean, curve, fit, spikes,
-        outliers == "remove" and spikes.index.size > 0,
+        outliers == "remove" and spikes.index.size > 0, clipped,
     )  # fmt: skip
 
 
@@ -186,8 +194,7 @@ def analyse_log(
         for series in log.sensors
         for axis, name in enumerate(series.channel_names)
     ]  # fmt: skip
-    for series in log.sensors:
-        warnings += clipping(series)
+    warnings += [ch.clipping for ch in channels if ch.clipping]
     for ch in channels:
         rate = ch.curve.rate_hz
         line = None if ch.spikes is None else spike_warning(ch.spikes, rate, ch.spikes_removed)

@@ -38,6 +38,8 @@ PILE_UP = 10
 #: absolute deviations of 16,384 points is within about 1 % of the whole's, which the
 #: thresholds do not need, and it keeps the checks cheap on long logs).
 _SIGMA_POINTS = 1 << 14
+#: Residuals thresholded at a time (cache-sized).
+_BLOCK = 1 << 15
 
 
 @dataclass(frozen=True)
@@ -97,28 +99,51 @@ def find_spikes(name: str, y: FloatArray, sigmas: float = SPIKE_SIGMAS) -> Spike
     d[i] = y[i] - (y[i-1] + y[i+1]) / 2 is a local, drift-free residual.  A spike of height h
     gives d = h at the spike and -h/2 at its neighbours, so a spike is where |d| passes the
     threshold and is at least 1.5 times both neighbouring |d|; a step (a level change) gives
-    two equal |d| and is not a spike.  The end samples are never flagged.
+    two equal |d| and is not a spike.  The end samples are never flagged.  The scale of |d|
+    comes from a strided subsample, and the threshold is applied a block at a time, so the
+    check makes no full-size temporary.
     """
     empty = Spikes(name, np.zeros(0, np.int64), np.zeros(0))
     if y.size < 5:
         return empty
     y = np.ascontiguousarray(y)
-    a = np.add(y[:-2], y[2:])  # then |y[i] - (y[i-1] + y[i+1]) / 2|, in place
-    np.multiply(a, -0.5, out=a)
-    np.add(a, y[1:-1], out=a)
-    np.abs(a, out=a)
-    sigma = 1.4826 * float(np.median(a[:: max(1, a.size // _SIGMA_POINTS)]))  # |d|'s median
+    n = y.size - 2  # residuals; residual j belongs to sample j + 1
+    sigma = 1.4826 * float(np.median(_residuals(y, np.arange(0, n, max(1, n // _SIGMA_POINTS)))))
     if not sigma > 0.0:
-        sigma = 1.2533 * float(np.mean(a))
+        total = sum(
+            float(np.sum(_residual_block(y, s, min(s + _BLOCK, n)))) for s in range(0, n, _BLOCK)
+        )
+        sigma = 1.2533 * total / n
     if not sigma > 0.0:
         return empty
-    big = np.flatnonzero(a > sigmas * sigma)
+    limit = sigmas * sigma
+    big = np.concatenate([
+        s + np.flatnonzero(_residual_block(y, s, min(s + _BLOCK, n)) > limit)
+        for s in range(0, n, _BLOCK)
+    ])  # fmt: skip
     if big.size == 0:
         return empty
-    left = np.where(big > 0, a[np.maximum(big - 1, 0)], 0.0)
-    right = np.where(big < a.size - 1, a[np.minimum(big + 1, a.size - 1)], 0.0)
-    peak = big[(a[big] >= 1.5 * left) & (a[big] >= 1.5 * right)]
-    return Spikes(name, (peak + 1).astype(np.int64), a[peak] / sigma)
+    a = _residuals(y, big)
+    left = np.where(big > 0, _residuals(y, np.maximum(big - 1, 0)), 0.0)
+    right = np.where(big < n - 1, _residuals(y, np.minimum(big + 1, n - 1)), 0.0)
+    peak = (a >= 1.5 * left) & (a >= 1.5 * right)
+    return Spikes(name, (big[peak] + 1).astype(np.int64), a[peak] / sigma)
+
+
+def _residual_block(y: FloatArray, start: int, stop: int) -> FloatArray:
+    """|y[j+1] - (y[j] + y[j+2]) / 2| for j in start .. stop - 1."""
+    a = np.add(y[start:stop], y[start + 2 : stop + 2])
+    np.multiply(a, -0.5, out=a)
+    np.add(a, y[start + 1 : stop + 1], out=a)
+    return np.abs(a, out=a)
+
+
+def _residuals(y: FloatArray, j: npt.NDArray[np.int64]) -> FloatArray:
+    """:func:`_residual_block` at the residual indices ``j``, bit for bit."""
+    a = np.add(y[j], y[j + 2])
+    np.multiply(a, -0.5, out=a)
+    np.add(a, y[j + 1], out=a)
+    return np.abs(a, out=a)
 
 
 def remove_spikes(y: FloatArray, index: npt.NDArray[np.int64]) -> FloatArray:
@@ -132,49 +157,67 @@ def remove_spikes(y: FloatArray, index: npt.NDArray[np.int64]) -> FloatArray:
 def clipping(series: SensorSeries) -> list[str]:
     """A warning per axis that sits at its extreme in a run of samples (a saturated sensor).
 
+    See :func:`channel_clipping`, which this calls on each axis.
+    """
+    lines = (
+        channel_clipping(name, series.data[:, k], series.unit)
+        for k, name in enumerate(series.channel_names)
+    )
+    return [line for line in lines if line]
+
+
+def channel_clipping(
+    name: str, y: FloatArray, unit: str, extremes: tuple[float, float] | None = None
+) -> str | None:
+    """The warning for one channel that sits at its extreme in a run of samples, or None.
+
     An extreme held by 3 or more samples is clipping when it lies beyond
     :data:`CLIP_SIGMAS` robust sigmas from the median (knocks that drove the sensor to its
     range), or when it is a pile-up: at least 0.1 % of the samples, and
     :data:`PILE_UP` times as many as the nearest value inside it (a range inside the noise).
+
+    Parameters
+    ----------
+    name, unit : str
+        The channel's name and unit, for the warning.
+    y : ndarray, shape (n,)
+        Its samples.
+    extremes : (float, float), optional
+        ``(y.max(), y.min())``, when the caller has them already.
     """
-    data = series.data
-    n = data.shape[0]
+    n = y.size
     if n < 100:
-        return []
-    rows = _rows(series)
-    out = []
-    for k, name in enumerate(series.channel_names):
-        y = data[:, k]
-        sigma = robust_sigma(rows[:, k])
-        if not sigma > 0.0:
+        return None
+    sub = y[:: max(1, n // _SIGMA_POINTS)]
+    sigma = robust_sigma(sub)
+    if not sigma > 0.0:
+        return None
+    centre = float(np.median(sub))
+    top, bottom = extremes if extremes is not None else (float(y.max()), float(y.min()))
+    lines = []
+    for label, value in (("maximum", top), ("minimum", bottom)):
+        count = int(np.count_nonzero(y == value))
+        if count < 3:
             continue
-        centre = float(np.median(rows[:, k]))
-        lines = []
-        for label, value in (("maximum", float(y.max())), ("minimum", float(y.min()))):
-            count = int(np.count_nonzero(y == value))
-            if count < 3:
+        if abs(value - centre) > CLIP_SIGMAS * sigma:
+            lines.append(f"{count} samples at its {label} {value:.6g} {unit}")
+        elif count >= max(10, n // 1000):
+            inside = y[y < value] if label == "maximum" else y[y > value]
+            if inside.size == 0:
                 continue
-            if abs(value - centre) > CLIP_SIGMAS * sigma:
-                lines.append(f"{count} samples at its {label} {value:.6g} {series.unit}")
-            elif count >= max(10, n // 1000):
-                inside = y[y < value] if label == "maximum" else y[y > value]
-                if inside.size == 0:
-                    continue
-                nearest = float(inside.max() if label == "maximum" else inside.min())
-                beside = int(np.count_nonzero(inside == nearest))
-                if count >= PILE_UP * beside:
-                    lines.append(
-                        f"{count} samples ({100.0 * count / n:.2g} %) at its {label} "
-                        f"{value:.6g} {series.unit}, against {beside} at the nearest value "
-                        "inside it"
-                    )
-        if lines:
-            out.append(
-                f"{name}: {' and '.join(lines)}: the sensor saturated (clipped at its "
-                "range)?  The Allan terms are biased where it did; use a stiller record or a "
-                "larger range"
-            )
-    return out
+            nearest = float(inside.max() if label == "maximum" else inside.min())
+            beside = int(np.count_nonzero(inside == nearest))
+            if count >= PILE_UP * beside:
+                lines.append(
+                    f"{count} samples ({100.0 * count / n:.2g} %) at its {label} "
+                    f"{value:.6g} {unit}, against {beside} at the nearest value inside it"
+                )
+    if not lines:
+        return None
+    return (
+        f"{name}: {' and '.join(lines)}: the sensor saturated (clipped at its range)?  The "
+        "Allan terms are biased where it did; use a stiller record or a larger range"
+    )
 
 
 def unit_warnings(log: ImuLog) -> list[str]:

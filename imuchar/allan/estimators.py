@@ -61,9 +61,18 @@ def phase_from_rate(samples: npt.ArrayLike, tau0_s: float) -> FloatArray:
     y = np.asarray(samples, dtype=np.float64)
     x = np.empty(y.size + 1, dtype=np.float64)
     x[0] = 0.0
-    np.subtract(y, y.mean(), out=x[1:])
-    np.cumsum(x[1:], out=x[1:])
-    x *= tau0_s
+    mean = y.mean() if y.size else 0.0
+    carry = 0.0
+    # A block at a time, while it is in cache: the same additions in the same order as one
+    # cumsum of y - mean (the running sum enters each block at its first element), so the
+    # phase is bit-identical, in one pass over memory instead of three.
+    for start in range(0, y.size, _BLOCK):
+        block = x[1 + start : 1 + start + _BLOCK]
+        np.subtract(y[start : start + _BLOCK], mean, out=block)
+        block[0] += carry
+        np.cumsum(block, out=block)
+        carry = float(block[-1])
+        block *= tau0_s
     return x
 
 

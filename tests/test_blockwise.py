@@ -1,0 +1,103 @@
+"""The passes that work a cache-sized block at a time give what one full-size pass gives.
+
+Each oracle here is the plain numpy (or pure Python) transcription of the definition over the
+whole array; sizes are chosen to put features on and beside the block boundaries.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from imuchar.allan import estimators
+from imuchar.allan.estimators import phase_from_rate, variance, variances
+from imuchar.checks import _BLOCK as SPIKE_BLOCK
+from imuchar.checks import _SIGMA_POINTS, channel_clipping, clipping, find_spikes
+from imuchar.io import timing
+from imuchar.io.timing import analyse_time_ns, ns_to_s
+from imuchar.records import SensorSeries
+
+
+def test_phase_is_the_whole_cumulative_sum_bit_for_bit() -> None:
+    n = 3 * estimators._BLOCK + 17
+    y = np.random.default_rng(0).normal(0.3, 1.0, n)
+    expected = np.concatenate(([0.0], np.cumsum(y - y.mean()))) * 0.005
+    got = phase_from_rate(y, 0.005)
+    assert got.tobytes() == expected.tobytes()
+    assert phase_from_rate(np.zeros(0), 1.0).tolist() == [0.0]
+
+
+@pytest.mark.parametrize("estimator", ["overlapping", "total"])
+def test_one_sweep_over_all_factors_equals_each_factor_alone(estimator: str) -> None:
+    n = 2 * estimators._BLOCK + 5
+    x = phase_from_rate(np.random.default_rng(1).normal(0.0, 1.0, n), 0.01)
+    m = np.array([1, 2, 3, 64, 1000, estimators._BLOCK - 1, estimators._BLOCK, n // 2])
+    together = variances(estimator, x, m, 0.01)  # type: ignore[arg-type]
+    alone = [variance(estimator, x, int(k), 0.01) for k in m]  # type: ignore[arg-type]
+    assert together.tolist() == alone
+    # and the first two against the definition, written out
+    for k, v in zip(m[:2], together[:2], strict=True):
+        d = x[2 * k :] - 2.0 * x[k:-k] + x[: -2 * k]
+        if estimator == "overlapping":
+            assert v == pytest.approx(np.sum(d * d) / (2.0 * (k * 0.01) ** 2 * d.size), rel=1e-12)
+
+
+def _spikes_by_definition(y: np.ndarray, sigmas: float = 12.0) -> np.ndarray:
+    a = np.abs(y[1:-1] - (y[:-2] + y[2:]) / 2.0)
+    sigma = 1.4826 * np.median(a[:: max(1, a.size // _SIGMA_POINTS)])
+    left = np.concatenate(([0.0], a[:-1]))
+    right = np.concatenate((a[1:], [0.0]))
+    hit = (a > sigmas * sigma) & (a >= 1.5 * left) & (a >= 1.5 * right)
+    return np.flatnonzero(hit) + 1
+
+
+def test_spikes_on_and_beside_the_block_edges_are_found() -> None:
+    rng = np.random.default_rng(2)
+    n = 3 * SPIKE_BLOCK + 11
+    y = rng.normal(0.0, 1.0, n)
+    # residual j is sample j + 1's, and the blocks cut the residuals at multiples of the block
+    spikes = {1: 40.0, SPIKE_BLOCK: 45.0, SPIKE_BLOCK + 4: -50.0, 2 * SPIKE_BLOCK + 1: 60.0,
+              n - 2: 55.0}  # fmt: skip
+    for i, h in spikes.items():
+        y[i] += h
+    found = find_spikes("x", y)
+    np.testing.assert_array_equal(found.index, _spikes_by_definition(y))
+    assert found.index.tolist() == sorted(spikes)
+
+
+def test_clipping_with_given_extremes_is_clipping() -> None:
+    rng = np.random.default_rng(3)
+    y = np.clip(rng.normal(0.0, 1.0, 50_000), -10.0, 2.5)  # clipped at +2.5 (0.6 %)
+    n = y.size
+    t = np.arange(n) / 100.0
+    data = np.column_stack([y, -y, rng.normal(size=n)])
+    series = SensorSeries("gyro", t, data, analyse_time_ns(np.arange(n) * 10_000_000).timing)
+    lines = clipping(series)
+    assert [line.split(":")[0] for line in lines] == ["gyro_x", "gyro_y"]
+    assert channel_clipping("gyro_x", y, "rad/s", (float(y.max()), float(y.min()))) == lines[0]
+    assert channel_clipping("gyro_x", y, "rad/s") == lines[0]
+
+
+def test_ns_to_s_over_several_blocks_rounds_as_before() -> None:
+    rng = np.random.default_rng(4)
+    ns = np.sort(rng.integers(1_600_000_000 * 10**9, 1_800_000_000 * 10**9, 2 * timing._BLOCK + 3))
+    got = ns_to_s(ns)
+    whole, part = np.divmod(ns, 10**9)
+    assert got.tobytes() == (part / 1e9 + whole).tobytes()
+    for i in (0, timing._BLOCK - 1, timing._BLOCK, ns.size - 1):  # and near the exact value
+        assert abs(Fraction(float(got[i])) - Fraction(int(ns[i]), 10**9)) <= Fraction(1, 2**22)
+
+
+def test_an_in_order_log_builds_no_index_until_asked() -> None:
+    ns = np.arange(0, 10**7, 2_500, dtype=np.int64)
+    a = analyse_time_ns(ns)
+    assert a.kept_index is None and not a.reordered
+    np.testing.assert_array_equal(a.keep, np.arange(ns.size))
+    assert a.take(ns) is ns
+    shuffled = ns.copy()
+    shuffled[[3, 4]] = shuffled[[4, 3]]
+    b = analyse_time_ns(shuffled)
+    assert b.kept_index is not None
+    np.testing.assert_array_equal(shuffled[b.keep], ns)
