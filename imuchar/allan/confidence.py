@@ -159,8 +159,13 @@ def identify_noise_per_tau(
         Bad samples, a factor < 1, or an unknown estimator.
     """
     _check_estimator(estimator)
-    y = _as_samples(samples)
-    factors = _as_factors(m_values)
+    return _alpha_per_tau(_as_samples(samples), _as_factors(m_values), estimator, phase)
+
+
+def _alpha_per_tau(
+    y: FloatArray, factors: IntArray, estimator: Estimator, phase: FloatArray | None
+) -> IntArray:
+    """:func:`identify_noise_per_tau` on samples and factors already checked."""
     dmax = 3 if estimator in _HADAMARD else 2
     low, high = ALPHA_RANGE[estimator]
     cumulative = _cumulative(y) if phase is None else phase

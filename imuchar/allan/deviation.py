@@ -177,7 +177,7 @@ def allan_deviation(
             continue
         x = phase_from_rate(part, tau0)
         if part is longest:
-            alpha = ci.identify_noise_per_tau(part, grid.m, estimator, phase=x)
+            alpha = ci._alpha_per_tau(part, grid.m, estimator, x)  # y was checked above
         m = grid.m[usable]
         weighted[usable] += variances(estimator, x, m, tau0) * counts[usable]
         terms[usable] += counts[usable]
