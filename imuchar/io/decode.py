@@ -21,17 +21,18 @@ import functools
 import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import numpy.typing as npt
-from rosbags.interfaces import Nodetype
-from rosbags.interfaces.typing import Typesdict
-from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
-from rosbags.typesys.store import Typestore
 
 from imuchar.errors import LogError, LogFormatError
 from imuchar.io.messages import IMU, VECTOR3_STAMPED, RawBatch, normalise_type
+
+if TYPE_CHECKING:  # rosbags is imported where the generic path needs it: the fixed layout
+    # path never does, and its type system costs 20-30 ms of every run's start
+    from rosbags.interfaces.typing import Typesdict
+    from rosbags.typesys.store import Typestore
 
 __all__ = ["STANDARD_MD5", "Decoded", "decode", "fixed_layout_supported"]
 
@@ -96,7 +97,7 @@ _LAYOUTS: dict[str, _Layout] = {
     VECTOR3_STAMPED: _Layout(3, (("vector", 0),)),
 }
 
-_STORES = {"cdr": Stores.ROS2_HUMBLE, "ros1": Stores.ROS1_NOETIC}
+_STORES = {"cdr": "ROS2_HUMBLE", "ros1": "ROS1_NOETIC"}  # rosbags.typesys.Stores members
 
 
 # --------------------------------------------------------------------------------------------
@@ -356,6 +357,8 @@ def _generic(
     typename: str, encoding: str, definition: str | None, md5: str | None
 ) -> _Generic | str:
     """The deserializer for a topic, or why there is none (cached per type and definition)."""
+    from rosbags.typesys.store import Typestore
+
     standard = _standard_store(encoding)
     store = standard
     standard_md5 = md5 is not None and md5 == STANDARD_MD5.get(typename)
@@ -389,6 +392,8 @@ def _generic(
 
 def _field_type(store: Typestore, typename: str | None, field: str) -> str | None:
     """The message type of field ``field`` of ``typename``, or None if it is not a message."""
+    from rosbags.interfaces import Nodetype
+
     entry = store.fielddefs.get(typename or "")
     desc = dict(entry[1]).get(field) if entry is not None else None
     return desc[1] if desc is not None and desc[0] == Nodetype.NAME else None
@@ -401,11 +406,15 @@ def _has_fields(store: Typestore, typename: str | None, names: set[str]) -> bool
 
 @functools.lru_cache(maxsize=2)
 def _standard_store(encoding: str) -> Typestore:
-    return get_typestore(_STORES[encoding])
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores[_STORES[encoding]])
 
 
 def _custom_store(typename: str, parsed: Typesdict, standard: Typestore) -> Typestore | str:
     """A type store holding the embedded definition, completed from the standard types."""
+    from rosbags.typesys import Stores, get_typestore
+
     types: Typesdict = dict(parsed)
     pending = list(types)
     empty = get_typestore(Stores.EMPTY)
@@ -487,6 +496,8 @@ _PREPROCESSOR = re.compile(r"^\s*#.*$", re.MULTILINE)  # rosbags' IDL parser has
 
 def _parse_definition(definition: str | None, typename: str) -> Typesdict | None:
     """Parse msg or IDL text into rosbags' field lists; None if absent or unparseable."""
+    from rosbags.typesys import get_types_from_idl, get_types_from_msg
+
     if not definition or not definition.strip():
         return None
     try:
@@ -505,6 +516,8 @@ def _parse_definition(definition: str | None, typename: str) -> Typesdict | None
 
 def _references(entry: tuple[list[Any], list[tuple[str, Any]]]) -> Iterator[str]:
     """Names of the types that the fields of one type refer to."""
+    from rosbags.interfaces import Nodetype
+
     for _, desc in entry[1]:
         while desc[0] in (Nodetype.ARRAY, Nodetype.SEQUENCE):
             desc = desc[1][0]
