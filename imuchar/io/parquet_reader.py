@@ -8,6 +8,7 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 
 from imuchar.errors import LogFormatError
@@ -66,6 +67,7 @@ def read_parquet(
             f"{label}: not a readable Parquet file ({exc}); check that the file is complete"
         ) from exc
     selection = select_columns(names, label, opts)
+    places = _sensor_places(parquet, selection)
     columns: dict[str, pd.Series] = {}
     for name in selection.columns:
         field = parquet.schema_arrow.field(name)
@@ -73,12 +75,40 @@ def read_parquet(
             pa.types.is_timestamp(field.type) or pa.types.is_duration(field.type)
         ):  # the type's unit overrides names and options
             opts = replace(opts, time_unit=str(field.type.unit))
-        columns[name] = _read_column(parquet, name, label)
+        columns[name] = _read_column(parquet, name, label, places.get(name))
     return build_log(label, "parquet", columns, selection, opts, [], unterminated=False)
 
 
-def _read_column(parquet: Any, name: str, label: str) -> pd.Series:
-    """One column, row group by row group into one preallocated array.
+def _sensor_places(parquet: Any, selection: Any) -> dict[str, npt.NDArray[np.float64]]:
+    """Where each numeric sensor column goes: its column of its sensor's (n, k) array.
+
+    Read there, the columns are the sensor's samples already (:func:`.build_log` takes the
+    array as it is), instead of a copy made while every column is still held: at a day at
+    1 kHz that copy was 2 GB of the peak.
+    """
+    import pyarrow as pa
+
+    schema, n = parquet.schema_arrow, parquet.metadata.num_rows
+    places: dict[str, npt.NDArray[np.float64]] = {}
+    chosen = [c for ch in (selection.gyro, selection.accel) if ch for c in ch.columns]
+    for ch in (selection.gyro, selection.accel):
+        names = list(ch.columns) if ch else []
+        numeric = all(
+            pa.types.is_floating(t) or pa.types.is_integer(t)
+            for t in (schema.field(c).type for c in names)
+        )
+        if not names or not numeric or any(chosen.count(c) > 1 for c in names):
+            continue
+        block = np.empty((n, len(names)), dtype=np.float64)
+        places.update({c: block[:, i] for i, c in enumerate(names)})
+    return places
+
+
+def _read_column(
+    parquet: Any, name: str, label: str, out: npt.NDArray[np.float64] | None = None
+) -> pd.Series:
+    """One column, row group by row group into one preallocated array (``out``, if given:
+    a float64 view of the file's length, which the column is then a view of).
 
     Arrow holds one row group of one column at a time, so the peak is the numpy arrays
     plus a row group, not the table twice (Arrow's and pandas'); Arrow's memory pool keeps
@@ -103,8 +133,8 @@ def _read_column(parquet: Any, name: str, label: str) -> pd.Series:
     try:
         if not (integral or pa.types.is_floating(kind)):
             return parquet.read(columns=[name]).column(0).to_pandas()
-        dtype = np.int64 if integral and nulls == 0 else np.float64
-        out = np.empty(meta.num_rows, dtype=dtype)
+        if out is None:
+            out = np.empty(meta.num_rows, dtype=np.int64 if integral and nulls == 0 else float)
         at = 0
         for g in range(meta.num_row_groups):
             chunk = parquet.read_row_group(g, columns=[name]).column(0)

@@ -28,6 +28,7 @@ from imuchar.io.columns import (
 from imuchar.io.files import require_file
 from imuchar.io.timing import (
     TimeAnalysis,
+    _analyse_own_time,
     analyse_time,
     analyse_time_ns,
     timing_warnings,
@@ -41,6 +42,9 @@ TableFormat = Literal["csv", "parquet"]
 
 NS_MIN_STEP = 1000
 """Integer-valued stamps whose median positive step is at least this are read as nanoseconds."""
+
+_UNIT_SAMPLE = 1 << 16
+"""The stamps' unit is told from a strided sample of about this many."""
 
 
 # --- values ------------------------------------------------------------------------------
@@ -64,15 +68,43 @@ def _analyse_column(raw: npt.NDArray[Any], unit: str | None, label: str) -> Time
     if raw.dtype.kind == "u":
         raw = raw.astype(np.int64)
     if unit is None:
-        integral = raw.dtype.kind == "i" or bool(np.all(raw == np.round(raw)))
-        steps = np.diff(raw)
+        # From a strided sample of the stamps (the unit is a property of the whole column;
+        # the full-length comparisons cost four column-sized temporaries on a long log).
+        sample = raw[:: max(1, raw.size // _UNIT_SAMPLE)]
+        integral = raw.dtype.kind == "i" or bool(np.all(sample == np.round(sample)))
+        steps = np.diff(sample)
         steps = steps[steps > 0]
-        unit = "ns" if integral and steps.size and np.median(steps) >= NS_MIN_STEP else "s"
+        stride = max(1, raw.size // _UNIT_SAMPLE)
+        unit = "ns" if integral and steps.size and np.median(steps) >= NS_MIN_STEP * stride else "s"
     divisor = TIME_DIVISOR[unit]
     hint = "pass --time-column NAME to use another column"
     if raw.dtype.kind == "i" and unit == "ns":  # beyond 2**53: float64 would round twice
         return analyse_time_ns(raw, label=label, hint=hint)
-    return analyse_time(raw.astype(np.float64) / divisor, label=label, hint=hint)
+    # The analysis may keep these stamps as its time_s: the column (read for this alone)
+    # when it is float64 seconds already, else a new array.
+    plain = raw.dtype == np.float64 and divisor == 1.0
+    seconds = raw if plain else np.divide(raw, divisor, dtype=np.float64)
+    return _analyse_own_time(seconds, label=label, hint=hint)
+
+
+def _block_of(
+    values: dict[str, npt.NDArray[Any]], names: tuple[str, ...], n_rows: int
+) -> npt.NDArray[np.float64] | None:
+    """The (n_rows, k) float64 array whose columns ``values[names]`` are, if they are views
+    of one such array in that order (a reader that read them into place); else None."""
+    arrays = [values[c] for c in names]
+    base = arrays[0].base
+    if not isinstance(base, np.ndarray) or base.dtype != np.float64 or base.ndim != 2:
+        return None
+    if base.shape != (n_rows, len(names)) or not base.flags.writeable:
+        return None
+    for i, a in enumerate(arrays):
+        column = base[:, i]
+        if a.base is not base or a.dtype != np.float64 or a.shape != column.shape:
+            return None
+        if a.strides != column.strides or a.ctypes.data != column.ctypes.data:
+            return None
+    return base
 
 
 def build_log(
@@ -141,8 +173,11 @@ def build_log(
     sensor_columns = [c for c, r in role.items() if r != "time" and c is not None]
     absurd = np.zeros(n_rows, dtype=np.bool_)
     for column in sensor_columns:
+        v = values[column]
+        if v.size and v.max() <= ABSURD_VALUE and v.min() >= -ABSURD_VALUE:
+            continue  # clean (NaN fails both): two reductions, no column-sized temporary
         with np.errstate(invalid="ignore"):
-            absurd |= np.abs(values[column]) > ABSURD_VALUE
+            absurd |= np.abs(v) > ABSURD_VALUE
     absurd &= ~bad
     if bad.any() or absurd.any():
         drop = bad | absurd
@@ -218,9 +253,14 @@ def build_log(
                 f"pass --{sensor}-unit {ch.unit}, or rename the columns"
             )
         unit = option or ch.unit or SENSOR_UNITS[sensor][0]
-        data = np.empty((n_rows, len(ch.columns)), dtype=np.float64)
-        for i, c in enumerate(ch.columns):
-            data[:, i] = values.pop(c)
+        data = _block_of(values, ch.columns, n_rows)
+        if data is None:
+            data = np.empty((n_rows, len(ch.columns)), dtype=np.float64)
+            for i, c in enumerate(ch.columns):
+                data[:, i] = values[c]
+                del values[c]
+        for c in ch.columns:
+            values.pop(c, None)
             columns.pop(c, None)
         if UNIT_SCALE[unit] != 1.0:
             data *= UNIT_SCALE[unit]

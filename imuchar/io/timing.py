@@ -153,6 +153,12 @@ def analyse_time(
     return _analyse(t, False, gap_factor, label, hint)
 
 
+def _analyse_own_time(time_s: npt.NDArray[np.float64], *, label: str, hint: str) -> TimeAnalysis:
+    """:func:`analyse_time` of float64 stamps the caller gives away: when nothing is sorted
+    or dropped, ``time_s`` is the result's :attr:`TimeAnalysis.time_s` (no copy)."""
+    return _analyse(time_s, False, GAP_FACTOR, label, hint, own=True)
+
+
 def analyse_time_ns(
     time_ns: npt.ArrayLike,
     *,
@@ -228,9 +234,10 @@ def _mean_within(periods: npt.NDArray[Any], centre: float, tolerance: float) -> 
 
 
 def _analyse(
-    t: npt.NDArray[Any], in_ns: bool, gap_factor: float, label: str, hint: str
+    t: npt.NDArray[Any], in_ns: bool, gap_factor: float, label: str, hint: str, own: bool = False
 ) -> TimeAnalysis:
-    """The core of both analyses: ``t`` is float64 s, or int64 ns if ``in_ns``."""
+    """The core of both analyses: ``t`` is float64 s, or int64 ns if ``in_ns``; ``own``: the
+    float stamps may become ``time_s`` themselves."""
     if not gap_factor > 1.0:
         raise InputError(f"gap_factor must be above 1 nominal period, got {gap_factor!r}")
     if t.ndim != 1:
@@ -286,7 +293,10 @@ def _analyse(
     # between two periods, and the median alone picks one of them.
     period = _mean_within(periods, median, 0.05 * median)
     unit_s = 1e-9 if in_ns else 1.0
-    time_s = ns_to_s(kept) if in_ns else np.array(kept, dtype=np.float64)
+    if in_ns:
+        time_s = ns_to_s(kept)
+    else:
+        time_s = kept if own and kept is t else np.array(kept, dtype=np.float64)
     long = np.flatnonzero(periods > gap_factor * period)
     gaps = tuple(
         Gap(
