@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import itertools
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Literal
 
@@ -29,6 +32,8 @@ GapPolicy = Literal["segments", "longest", "join"]
 GAP_POLICIES: tuple[GapPolicy, ...] = ("segments", "longest", "join")
 #: What to do with single-sample spikes: report them, or replace them and report that.
 OutlierPolicy = Literal["keep", "remove"]
+
+_Job = tuple[str, SensorSeries, int]  # channel name, its series, its axis
 
 
 @dataclass(frozen=True)
@@ -148,6 +153,22 @@ def analyse_channel(
     )  # fmt: skip
 
 
+def _map_threads(
+    fn: Callable[[_Job], ChannelAnalysis], work: list[_Job], threads: int | None
+) -> list[ChannelAnalysis]:
+    """``[fn(w) for w in work]``, on ``threads`` threads (None: one per core, at most 6)."""
+    if threads is not None and (isinstance(threads, bool) or threads < 1):
+        raise InputError(f"threads must be at least 1, got {threads!r}")
+    n = min(len(work), threads if threads is not None else min(os.cpu_count() or 1, 6))
+    if n <= 1:
+        return [fn(w) for w in work]
+    pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="imuchar-channel")
+    try:
+        return list(pool.map(fn, work))
+    finally:  # on Ctrl-C, do not wait for the channels still running
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
 def analyse_log(
     log: ImuLog,
     *,
@@ -157,6 +178,7 @@ def analyse_log(
     confidence: float = 0.683,
     gaps: GapPolicy = "segments",
     outliers: OutlierPolicy = "keep",
+    threads: int | None = None,
 ) -> LogAnalysis:
     """Allan curve and IEEE 952 terms of every axis of every sensor in ``log``.
 
@@ -175,6 +197,10 @@ def analyse_log(
     outliers : {"keep", "remove"}
         Single-sample spikes (:func:`imuchar.checks.find_spikes`) are always reported;
         ``"remove"`` replaces each by the mean of its neighbours first.
+    threads : int, optional
+        Channels analysed at once (default: one per core, at most 6).  numpy releases the
+        GIL in the passes over the samples, so the channels share the cores; the results do
+        not depend on it.
 
     Returns
     -------
@@ -186,14 +212,16 @@ def analyse_log(
         raise InputError(f"unknown outlier handling {outliers!r}; use keep or remove")
     warnings = list(log.warnings)
     warnings += unit_warnings(log)
-    channels = [
-        analyse_channel(
-            name, series, axis, estimator=estimator, taus=taus, method=method,
-            confidence=confidence, gaps=gaps, outliers=outliers,
-        )
-        for series in log.sensors
-        for axis, name in enumerate(series.channel_names)
-    ]  # fmt: skip
+    work = [(name, series, axis) for series in log.sensors
+            for axis, name in enumerate(series.channel_names)]  # fmt: skip
+
+    def one(job: tuple[str, SensorSeries, int]) -> ChannelAnalysis:
+        return analyse_channel(
+            *job, estimator=estimator, taus=taus, method=method, confidence=confidence,
+            gaps=gaps, outliers=outliers,
+        )  # fmt: skip
+
+    channels = _map_threads(one, work, threads)
     warnings += [ch.clipping for ch in channels if ch.clipping]
     for ch in channels:
         rate = ch.curve.rate_hz

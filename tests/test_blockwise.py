@@ -15,6 +15,7 @@ from imuchar.allan import estimators
 from imuchar.allan.estimators import phase_from_rate, variance, variances
 from imuchar.checks import _BLOCK as SPIKE_BLOCK
 from imuchar.checks import _SIGMA_POINTS, channel_clipping, clipping, find_spikes
+from imuchar.errors import InputError
 from imuchar.io import timing
 from imuchar.io.timing import analyse_time_ns, ns_to_s
 from imuchar.records import SensorSeries
@@ -101,3 +102,24 @@ def test_an_in_order_log_builds_no_index_until_asked() -> None:
     b = analyse_time_ns(shuffled)
     assert b.kept_index is not None
     np.testing.assert_array_equal(shuffled[b.keep], ns)
+
+
+def test_channels_on_threads_give_what_one_thread_gives() -> None:
+    from imuchar.analysis import analyse_log
+    from imuchar.report import to_json_text
+    from imuchar.simulate import NoiseModel, simulate
+
+    log = simulate(
+        100.0, 1200.0, seed=5,
+        gyro=NoiseModel(random_walk=1e-3, rate_random_walk=1e-5),
+        accel=NoiseModel(random_walk=2e-3),
+    )  # fmt: skip
+    one = analyse_log(log, threads=1)
+    many = analyse_log(log, threads=4)
+    assert [c.name for c in many.channels] == [c.name for c in one.channels]
+    for a, b in zip(one.channels, many.channels, strict=True):
+        assert a.curve.deviation.tobytes() == b.curve.deviation.tobytes()
+        assert a.curve.upper.tobytes() == b.curve.upper.tobytes()
+    assert to_json_text(one) == to_json_text(many)  # every number it reports
+    with pytest.raises(InputError, match="threads must be at least 1"):
+        analyse_log(log, threads=0)
