@@ -113,26 +113,39 @@ def choose_topics(
 
 
 class _Growing:
-    """Arrays filled batch by batch; preallocated from the index count, grown if it was off."""
+    """Arrays filled batch by batch; preallocated from the index count, grown if it was off.
 
-    def __init__(self, expected: int, n_sensors: int) -> None:
+    With ``header`` stamps the log times are kept only until a non-zero header stamp is seen
+    (they are the fallback of a log whose header stamps are all zero); with log time the
+    header stamps are not kept at all.  At a day at 1 kHz either array is 0.7 GB.
+    """
+
+    def __init__(self, expected: int, n_sensors: int, time: TimeSource) -> None:
         n = max(expected, 1024)
-        self.stamp = np.empty(n, dtype=np.int64)
-        self.log = np.empty(n, dtype=np.int64)
+        self.stamp: npt.NDArray[np.int64] | None = (
+            np.empty(n, dtype=np.int64) if time == "header" else None
+        )
+        self.log: npt.NDArray[np.int64] | None = np.empty(n, dtype=np.int64)
         # one (n, 3) array per sensor: the series take them as they are, without a copy
         self.vectors = [np.empty((n, 3), dtype=np.float64) for _ in range(n_sensors)]
+        self.capacity = n
         self.size = 0
 
     def extend(self, stamp: npt.NDArray[np.int64], log: npt.NDArray[np.int64],
                vectors: list[npt.NDArray[np.float64]]) -> None:  # fmt: skip
         end = self.size + stamp.size
-        if end > self.stamp.size:
-            grow = max(end, int(self.stamp.size * 1.5))
-            self.stamp = np.resize(self.stamp, grow)
-            self.log = np.resize(self.log, grow)
+        if end > self.capacity:
+            grow = max(end, int(self.capacity * 1.5))
+            self.stamp = None if self.stamp is None else np.resize(self.stamp, grow)
+            self.log = None if self.log is None else np.resize(self.log, grow)
             self.vectors = [np.resize(v, (grow, 3)) for v in self.vectors]
-        self.stamp[self.size : end] = stamp
-        self.log[self.size : end] = log
+            self.capacity = grow
+        if self.stamp is not None:
+            self.stamp[self.size : end] = stamp
+            if self.log is not None and stamp.size and stamp.any():
+                self.log = None  # the header stamps are not all zero: no fallback needed
+        if self.log is not None:
+            self.log[self.size : end] = log
         for mine, given in zip(self.vectors, vectors, strict=True):
             mine[self.size : end] = given
         self.size = end
@@ -223,7 +236,7 @@ def read_container(
     if min(counts) >= 0:  # the index gives every count
         axes = sum(3 * len(w.sensors) for w in wanted)
         check_memory(path, max(counts), axes, one_sensor=sensor is not None)
-    store = {name: _Growing(w.topic.count, len(w.sensors)) for name, w in infos.items()}
+    store = {name: _Growing(w.topic.count, len(w.sensors), time) for name, w in infos.items()}
     advance = _progress(container, progress)
     md5_of = getattr(container, "md5", None)  # ROS 1 bags know each connection's MD5 sum
     position = 0
@@ -275,12 +288,17 @@ def read_container(
         if got.size == 1:
             raise LogError(f"{path}: topic {name} has a single message; an analysis needs many "
                            "(minutes of them): record for longer")  # fmt: skip
-        stamps = got.stamp[: got.size] if time == "header" else got.log[: got.size]
-        if time == "header" and not np.any(stamps):
-            warnings.append(f"{name}: every header.stamp is zero; using the log time instead")
-            stamps = got.log[: got.size]
-            time_source = "log"
-        got.stamp = got.log = stamps  # the unused stamps let go (115 MB per 10^7 messages)
+        header, log = got.stamp, got.log
+        got.stamp = got.log = None  # the arrays not used below are let go
+        if header is not None and (log is None or np.any(header[: got.size])):
+            stamps = header[: got.size]
+        else:
+            assert log is not None  # kept until a non-zero header stamp, or for --time log
+            if header is not None:
+                warnings.append(f"{name}: every header.stamp is zero; using the log time instead")
+                time_source = "log"
+            stamps = log[: got.size]
+        del header, log
         vectors = [v[: got.size] for v in got.vectors]
         # Two plain reductions tell a clean log (NaN fails both comparisons); only a log
         # that is not clean pays for the per-message masks.
