@@ -153,13 +153,34 @@ def analyse_channel(
     )  # fmt: skip
 
 
+#: Memory the channels in flight may take beyond the log: this share of the decoded
+#: arrays, plus :data:`_SPARE_BYTES` (issue 6: a peak within 1.5x the arrays + 200 MB).
+_SPARE_SHARE = 0.5
+_SPARE_BYTES = 150e6
+
+
+def _threads(log: ImuLog) -> int:
+    """Channels to analyse at once: one per core (at most 6), as many as memory allows.
+
+    Each channel in flight holds a copy of its samples and its phase, 16 bytes a sample; the
+    channels run together only while those fit in :data:`_SPARE_SHARE` of the decoded
+    arrays plus :data:`_SPARE_BYTES` (two at a time up to about 5e7 samples a channel, one
+    beyond).
+    """
+    stamps = {id(s.time_s): s.time_s.nbytes for s in log.sensors}  # often one, shared
+    decoded = sum(s.data.nbytes for s in log.sensors) + sum(stamps.values())
+    longest = max((s.data.shape[0] for s in log.sensors), default=0)
+    fit = int((_SPARE_SHARE * decoded + _SPARE_BYTES) // max(16 * longest, 1))
+    return max(1, min(os.cpu_count() or 1, 6, fit))
+
+
 def _map_threads(
-    fn: Callable[[_Job], ChannelAnalysis], work: list[_Job], threads: int | None
+    fn: Callable[[_Job], ChannelAnalysis], work: list[_Job], threads: int
 ) -> list[ChannelAnalysis]:
-    """``[fn(w) for w in work]``, on ``threads`` threads (None: one per core, at most 6)."""
-    if threads is not None and (isinstance(threads, bool) or threads < 1):
+    """``[fn(w) for w in work]``, on ``threads`` threads."""
+    if isinstance(threads, bool) or threads < 1:
         raise InputError(f"threads must be at least 1, got {threads!r}")
-    n = min(len(work), threads if threads is not None else min(os.cpu_count() or 1, 6))
+    n = min(len(work), threads)
     if n <= 1:
         return [fn(w) for w in work]
     pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="imuchar-channel")
@@ -198,8 +219,9 @@ def analyse_log(
         Single-sample spikes (:func:`imuchar.checks.find_spikes`) are always reported;
         ``"remove"`` replaces each by the mean of its neighbours first.
     threads : int, optional
-        Channels analysed at once (default: one per core, at most 6).  numpy releases the
-        GIL in the passes over the samples, so the channels share the cores; the results do
+        Channels analysed at once (default: one per core, at most 6, and no more than fit
+        in half the decoded arrays' memory, see :func:`_threads`).  numpy releases the GIL
+        in the passes over the samples, so the channels share the cores; the results do
         not depend on it.
 
     Returns
@@ -221,7 +243,7 @@ def analyse_log(
             gaps=gaps, outliers=outliers,
         )  # fmt: skip
 
-    channels = _map_threads(one, work, threads)
+    channels = _map_threads(one, work, _threads(log) if threads is None else threads)
     warnings += [ch.clipping for ch in channels if ch.clipping]
     for ch in channels:
         rate = ch.curve.rate_hz
