@@ -13,12 +13,14 @@ its slope that touches the curve, read at tau = sqrt(3), 1, -, 3 and sqrt(2) s.
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
 
+from imuchar.allan.chi2 import chi2_quantile
 from imuchar.allan.deviation import AllanDeviation
 from imuchar.errors import InputError
 
@@ -255,16 +257,34 @@ def _thinned(result: AllanDeviation) -> AllanDeviation:
 BOUND_LEVEL = 0.99
 
 
+def _upper_limits(
+    variance: npt.NDArray[np.float64], edf: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]:
+    """Each point's one-sided :data:`BOUND_LEVEL` upper limit of the variance.
+
+    The same for every term of a curve, whose terms are bounded one after the other: each
+    thread keeps its last curve's limits (curves are fitted on several threads at once).
+    """
+    key = (variance.tobytes(), edf.tobytes())
+    cache = _LIMITS.__dict__
+    if cache.get("key") != key:
+        nu = np.maximum(edf, 1e-3)
+        cache["value"] = variance * nu / chi2_quantile(1.0 - BOUND_LEVEL, nu)
+        cache["key"] = key
+    limits: npt.NDArray[np.float64] = cache["value"]
+    return limits
+
+
+_LIMITS = threading.local()
+
+
 def _upper_bound(result: AllanDeviation, k: int) -> float:
     """Largest term k whose variance line stays below every point's 99 % upper limit.
 
     The limit of each point is its chi-squared one-sided 99 % bound (edf from the curve), so
     that the minimum over many points is still a bound a true term rarely exceeds.
     """
-    from scipy.special import gammaincinv
-
-    nu = np.maximum(result.edf, 1e-3)
-    upper = result.variance * nu / (2.0 * gammaincinv(0.5 * nu, 1.0 - BOUND_LEVEL))
+    upper = _upper_limits(result.variance, result.edf)
     f = _basis(result.tau_s)[:, k]
     return float(np.sqrt(np.min(upper / f)))
 
@@ -387,9 +407,9 @@ def _local_slope(result: AllanDeviation, i: int) -> float:
 def _slopes(
     result: AllanDeviation, tolerance: float = 0.25, min_edf: float = MIN_EDF
 ) -> dict[str, NoiseTerm]:
-    from scipy.special import ndtri
+    from statistics import NormalDist  # here: its import (fractions) costs 2 ms
 
-    z = float(ndtri(0.5 + result.confidence / 2.0))
+    z = NormalDist().inv_cdf(0.5 + result.confidence / 2.0)
     tau, dev = result.tau_s, result.deviation
     rel_sd = (result.upper - result.lower) / (2.0 * z * dev)
     # A line may touch the curve only where the curve is known to better than about 25 %

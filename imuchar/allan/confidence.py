@@ -29,8 +29,8 @@ from typing import Final
 
 import numpy as np
 import numpy.typing as npt
-from scipy import special
 
+from imuchar.allan.chi2 import chi2_quantile
 from imuchar.allan.estimators import ESTIMATORS, Estimator, max_factor
 from imuchar.errors import InputError, RecordTooShortError
 
@@ -558,10 +558,12 @@ def confidence_interval(
     if not np.all(np.isfinite(nu)) or np.any(nu <= 0.0):
         raise InputError(f"EDF must be finite and > 0, got {nu.ravel()[:5]} ...")
     var, nu = np.broadcast_arrays(var, nu)
-    # chi2.ppf(q, nu) = 2 gammaincinv(nu / 2, q); scipy.special, not scipy.stats, whose import
-    # alone costs about a second.
-    lower = nu * var / (2.0 * special.gammaincinv(0.5 * nu, 0.5 * (1.0 + p)))
-    upper = nu * var / (2.0 * special.gammaincinv(0.5 * nu, 0.5 * (1.0 - p)))
+    # chi2.ppf((1 + p) / 2, nu) and chi2.ppf((1 - p) / 2, nu) in one call, by imuchar.allan.chi2
+    # rather than scipy.special, whose import costs 0.15 s (see there).
+    levels = np.array([0.5 * (1.0 + p), 0.5 * (1.0 - p)]).reshape((2,) + (1,) * nu.ndim)
+    chi_high, chi_low = chi2_quantile(levels, nu)
+    lower = nu * var / chi_high
+    upper = nu * var / chi_low
     return VarianceInterval(
         lower=np.asarray(lower, dtype=np.float64),
         upper=np.asarray(upper, dtype=np.float64),
