@@ -3,6 +3,7 @@ library inside its function, so that ``imuchar --help`` does not load numpy's fr
 
 from __future__ import annotations
 
+import os
 import sys
 
 import click
@@ -23,6 +24,25 @@ class _Group(click.Group):
         except KeyboardInterrupt as exc:  # a ReadInterrupted says how far the read got
             click.echo(f"imuchar: {str(exc) or 'interrupted'}", err=True)
             sys.exit(130)
+        except ImportError as exc:
+            # Ctrl-C while an extension module initialises (matplotlib's, for --plot) comes
+            # out as "ImportError: initialization failed" chained to the KeyboardInterrupt.
+            if not _interrupted(exc):
+                raise
+            click.echo("imuchar: interrupted", err=True)
+            sys.exit(130)
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether a KeyboardInterrupt is among the causes of ``exc``."""
+    seen: set[int] = set()
+    cause: BaseException | None = exc
+    while cause is not None and id(cause) not in seen:
+        if isinstance(cause, KeyboardInterrupt):
+            return True
+        seen.add(id(cause))
+        cause = cause.__cause__ or cause.__context__
+    return False
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -53,4 +73,14 @@ _register()
 
 def main() -> None:
     """Entry point of the ``imuchar`` console script."""
-    cli(prog_name="imuchar")
+    try:
+        cli(prog_name="imuchar")
+    except SystemExit as exc:
+        if exc.code != 130:
+            raise
+        # Interrupted: the outputs are settled (each is written or removed as the interrupt
+        # passed through it).  Leave without finalising the interpreter: an extension module
+        # cut short in its initialisation can abort there (SIGABRT, seen once in the kill test).
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(130)

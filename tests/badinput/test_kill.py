@@ -118,3 +118,34 @@ def test_ctrl_c_while_the_plot_is_saved_keeps_the_json_and_the_old_plot(
     assert json.loads((tmp_path / "out.json").read_text())["schema"] == "imuchar.allan/1"
     assert (tmp_path / "out.png").read_bytes() == OLD_PNG
     assert _temporaries(tmp_path) == []
+
+
+def test_ctrl_c_inside_an_extension_import_is_an_interrupt(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A Ctrl-C while matplotlib's extension modules initialise reaches the command as
+    ``ImportError: initialization failed`` chained to the KeyboardInterrupt: exit 130, one
+    line, no traceback; any other ImportError still escapes."""
+    import imuchar.plot.allan
+
+    log = write_format(still_log(60.0), tmp_path, "csv")
+    _fresh(tmp_path)
+
+    def cut_short(*args: Any, **kwargs: Any) -> None:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+
+    monkeypatch.setattr(imuchar.plot.allan, "allan_figure", cut_short)
+    result = run("allan", log, "--json", tmp_path / "out.json", "--plot", tmp_path / "out.png")
+    assert result.code == 130 and result.stderr.endswith("\nimuchar: interrupted\n")
+    assert "Traceback" not in result.stderr
+    assert (tmp_path / "out.png").read_bytes() == OLD_PNG and _temporaries(tmp_path) == []
+
+    def broken(*args: Any, **kwargs: Any) -> None:
+        raise ImportError("no module named matplotlib")
+
+    monkeypatch.setattr(imuchar.plot.allan, "allan_figure", broken)
+    with pytest.raises(ImportError, match="no module named matplotlib"):
+        run("allan", log, "--plot", tmp_path / "out.png")
