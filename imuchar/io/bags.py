@@ -7,6 +7,7 @@ Topic choice, time stamps and the checks on them live here, shared by every cont
 
 from __future__ import annotations
 
+import functools
 import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -217,6 +218,37 @@ def read_container(
         See :func:`choose_topics`; undecodable messages; no messages on a topic; time that
         never advances; NaN or Inf samples.
     """
+    read = functools.partial(
+        _read_container, container, topic=topic, gyro_topic=gyro_topic,
+        accel_topic=accel_topic, time=time, progress=progress, gyro_unit=gyro_unit,
+        accel_unit=accel_unit, sensor=sensor,
+    )  # fmt: skip
+    if time == "header" and container.skips_log_times:
+        try:  # without the log times, which only a log whose header stamps are all zero needs
+            return read(log_times=False)
+        except _NeedLogTimes:
+            container.warnings.clear()  # the second read says it all again
+    return read(log_times=True)
+
+
+class _NeedLogTimes(Exception):
+    """A topic's header stamps are all zero, and the read left its log times out."""
+
+
+def _read_container(
+    container: Container,
+    *,
+    topic: str | None,
+    gyro_topic: str | None,
+    accel_topic: str | None,
+    time: TimeSource,
+    progress: bool,
+    gyro_unit: str | None,
+    accel_unit: str | None,
+    sensor: Sensor | None,
+    log_times: bool,
+) -> ImuLog:
+    """:func:`read_container`; ``log_times=False`` asks the container to leave them out."""
     from imuchar.io.decode import decode
 
     path = container.path
@@ -243,7 +275,7 @@ def read_container(
     watch = watch_interrupts()
     interrupted = watch.__enter__()
     try:
-        for batch in container.batches(list(infos)):
+        for batch in container.batches(list(infos), log_times=log_times):
             w = infos[batch.topic]
             decoded = decode(
                 batch,
@@ -294,6 +326,8 @@ def read_container(
             stamps = header[: got.size]
         else:
             assert log is not None  # kept until a non-zero header stamp, or for --time log
+            if not log_times:
+                raise _NeedLogTimes
             if header is not None:
                 warnings.append(f"{name}: every header.stamp is zero; using the log time instead")
                 time_source = "log"

@@ -116,17 +116,25 @@ class Container(Protocol):
     warnings : list of str
         One line each about damage met so far (a chunk that failed its CRC and was skipped, a
         file cut short: what was lost, in messages or in time).  Filled while reading.
+    skips_log_times : bool
+        Whether ``batches(..., log_times=False)`` leaves the log times zero.
     """
 
     path: str
     format: str
     size_bytes: int
     warnings: list[str]
+    skips_log_times: bool
 
     def topics(self) -> tuple[TopicInfo, ...]:
         """Every topic, with counts where the file's index gives them."""
         ...
 
-    def batches(self, topics: Collection[str]) -> Iterator[RawBatch]:
-        """Raw messages of ``topics``, in file order, one batch per chunk and topic."""
+    def batches(self, topics: Collection[str], *, log_times: bool = True) -> Iterator[RawBatch]:
+        """Raw messages of ``topics``, in file order, one batch per chunk and topic.
+
+        With ``log_times=False`` a container whose log times cost a read of their own (a ROS 2
+        sqlite3 bag: 30 % of its read) may leave ``log_time_ns`` zero; it says so with
+        :attr:`skips_log_times`.
+        """
         ...

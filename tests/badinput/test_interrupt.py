@@ -40,8 +40,8 @@ def _batches_then(monkeypatch: pytest.MonkeyPatch, after: int, then: Any) -> dic
     real = McapContainer.batches
     seen = {"messages": 0}
 
-    def batches(self: McapContainer, topics: Any) -> Iterator[RawBatch]:
-        for k, batch in enumerate(real(self, topics)):
+    def batches(self: McapContainer, topics: Any, log_times: bool = True) -> Iterator[RawBatch]:
+        for k, batch in enumerate(real(self, topics, log_times=log_times)):
             if k == after:
                 then()
             seen["messages"] += len(batch)

@@ -222,3 +222,55 @@ def test_nan_messages_are_dropped_as_missing_samples(tmp_path: Path, suffix: str
     assert "dropped 11 messages with NaN or Inf values (the first is message 300)" in text
     gaps = back.gyro.timing.gaps
     assert [g.index for g in gaps] == [300] and gaps[0].missing == 10
+
+
+def test_sqlite3_bag_with_zero_header_stamps_is_read_again_with_its_log_times(
+    tmp_path: Path,
+) -> None:
+    """A ROS 2 sqlite3 bag is first read without its timestamp column (which only the header
+    fallback needs); all-zero header stamps make it read again with the log times, once."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    types = store.types
+    rng = np.random.default_rng(9)
+    path = tmp_path / "zero_ros2"
+    vec = types["geometry_msgs/msg/Vector3"]
+    with Writer(path, version=8) as writer:
+        conn = writer.add_connection("/imu", "sensor_msgs/msg/Imu", typestore=store)
+        zero = types["builtin_interfaces/msg/Time"](sec=0, nanosec=0)
+        for k in range(3000):
+            msg = types["sensor_msgs/msg/Imu"](
+                header=types["std_msgs/msg/Header"](stamp=zero, frame_id="imu"),
+                orientation=types["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0),
+                orientation_covariance=np.zeros(9),
+                angular_velocity=vec(*rng.normal(0, 1e-3, 3)),
+                angular_velocity_covariance=np.zeros(9),
+                linear_acceleration=vec(*rng.normal(0, 1e-2, 3)),
+                linear_acceleration_covariance=np.zeros(9),
+            )
+            t = 1_700_000_000_000_000_000 + k * 4_000_000  # 250 Hz receive times
+            writer.write(conn, t, bytes(store.serialize_cdr(msg, "sensor_msgs/msg/Imu")))
+    log = read_log(path)
+    assert log.source.time_source == "log"
+    assert [w for w in log.warnings if "every header.stamp is zero" in w] == [
+        "/imu: every header.stamp is zero; using the log time instead"
+    ]
+    assert log.gyro is not None and log.gyro.timing.rate_hz == pytest.approx(250.0)
+    assert log.gyro.data.shape == (3000, 3)
+    direct = read_log(path, time="log")
+    np.testing.assert_array_equal(direct.gyro.time_s, log.gyro.time_s)  # type: ignore[union-attr]
+
+
+def test_sqlite3_batches_without_log_times_hold_the_same_messages(tmp_path: Path) -> None:
+    from imuchar.io.ros2 import Ros2BagContainer
+
+    path = write_log(_log(seconds=60.0), tmp_path / "b", format="ros2")
+    container = Ros2BagContainer(path)
+    with_times = list(container.batches(["/imu/data"]))
+    without = list(container.batches(["/imu/data"], log_times=False))
+    assert sum(len(b) for b in with_times) == sum(len(b) for b in without) > 0
+    for a, b in zip(with_times, without, strict=True):
+        assert a.buffer.tobytes() == b.buffer.tobytes()
+        assert not b.log_time_ns.any() and a.log_time_ns.all()

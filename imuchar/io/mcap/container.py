@@ -67,6 +67,7 @@ class McapContainer:
     """
 
     format = "mcap"
+    skips_log_times = False  # log times come with every message record
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         file = require_file(path)
@@ -98,7 +99,7 @@ class McapContainer:
                 self._topics = self._topics_from_scan()
         return self._topics
 
-    def batches(self, topics: Collection[str]) -> Iterator[RawBatch]:
+    def batches(self, topics: Collection[str], *, log_times: bool = True) -> Iterator[RawBatch]:
         """Raw messages of ``topics``, in file order, one batch per chunk and topic.
 
         Parameters

@@ -84,6 +84,7 @@ class Ros1BagContainer:
     """
 
     format = "ros1"
+    skips_log_times = False  # log times come with every message record
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = str(path)
@@ -119,7 +120,7 @@ class Ros1BagContainer:
         conns = self._summary().topic_conns.get(topic, ())
         return self._summary().connections[conns[0]].md5sum if conns else None
 
-    def batches(self, topics: Collection[str]) -> Iterator[RawBatch]:
+    def batches(self, topics: Collection[str], *, log_times: bool = True) -> Iterator[RawBatch]:
         """Raw messages of ``topics``, in file order: one batch per chunk and topic.
 
         Each batch's ``buffer`` is the decompressed chunk, shared by the batches of that chunk;

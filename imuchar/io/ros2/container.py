@@ -117,6 +117,7 @@ class Ros2BagContainer:
     """
 
     format = "ros2"
+    skips_log_times = True  # a sqlite3 file's timestamp column: 30 % of its read
 
     def __init__(self, path: str | os.PathLike[str], *, page_rows: int = PAGE_ROWS) -> None:
         self.path = str(path)
@@ -339,13 +340,16 @@ class Ros2BagContainer:
         return McapContainer(self._readable(file))
 
     # -- messages --------------------------------------------------------------------------
-    def batches(self, topics: Collection[str]) -> Iterator[RawBatch]:
+    def batches(self, topics: Collection[str], *, log_times: bool = True) -> Iterator[RawBatch]:
         """Raw messages of ``topics``, file by file, in each file's order.
 
         Parameters
         ----------
         topics : collection of str
             Topic names; names the bag does not have yield nothing.
+        log_times : bool
+            False: a ``.db3`` file's batches leave ``log_time_ns`` zero, and the query does
+            not fetch the timestamp column (a Python int per row, 30 % of the read).
 
         Yields
         ------
@@ -367,7 +371,7 @@ class Ros2BagContainer:
                 if file.storage == "mcap":
                     parts = self._mcap_batches(file, wanted, start)
                 else:
-                    parts = self._sqlite_batches(file, wanted, start, size)
+                    parts = self._sqlite_batches(file, wanted, start, size, log_times)
                 for batch in parts:
                     if self._layout.message_compressed:
                         batch = self._decompressed(batch, file)
@@ -423,7 +427,7 @@ class Ros2BagContainer:
         )
 
     def _sqlite_batches(
-        self, file: _File, wanted: set[str], start: int, size: int
+        self, file: _File, wanted: set[str], start: int, size: int, log_times: bool = True
     ) -> Iterator[RawBatch]:
         try:
             con = self._connect(file)
@@ -436,32 +440,31 @@ class Ros2BagContainer:
                 raise _Damage(self._damage_line(file, str(exc))) from exc
             if not names:
                 return
-            try:  # the file's time span, to turn log times into a position in the file
-                first, last = con.execute(
-                    "SELECT min(timestamp), max(timestamp) FROM messages"
-                ).fetchone()
-                span = (int(first), max(int(last) - int(first), 1))
-            except (sqlite3.Error, TypeError):  # the end of a damaged file, or no messages
-                span = None
-            for page in self._pages(con, file, tuple(names)):
-                done = 0
-                if span is not None:
-                    done = min(
-                        max((int(page.log_time_ns[-1]) - span[0]) * size // span[1], 0), size
-                    )
+            try:  # every row (7 ms where counting the wanted ones scans them, 140 ms): the
+                # position is the share of rows read, low while other topics are skipped
+                (total,) = con.execute("SELECT count(*) FROM messages").fetchone()
+            except sqlite3.Error:  # a damaged file
+                total = 0
+            rows = 0
+            for page in self._pages(con, file, tuple(names), log_times):
+                rows += len(page)
+                done = min(rows * size // total, size) if total else 0
                 yield from _split(page, names, start + done)
 
-    def _pages(self, con: sqlite3.Connection, file: _File, ids: tuple[int, ...]) -> Iterator[_Page]:
+    def _pages(
+        self, con: sqlite3.Connection, file: _File, ids: tuple[int, ...], log_times: bool = True
+    ) -> Iterator[_Page]:
         """Pages of rows in id order; at damage, the rows before it, then :class:`_Damage`."""
         single = len(ids) == 1
-        columns = "timestamp, data" if single else "topic_id, timestamp, data"
+        stamps = "timestamp, " if log_times else ""  # a Python int a row: 30 % of the read
+        columns = f"{stamps}data" if single else f"topic_id, {stamps}data"
         where = "topic_id = ?" if single else f"topic_id IN ({', '.join('?' * len(ids))})"
         query = f"SELECT {columns} FROM messages WHERE {where} ORDER BY id LIMIT -1 OFFSET ?"
         done = 0  # rows yielded so far
         while True:
             try:
                 cursor = con.execute(query, (*ids, done))
-                while page := _fetch_page(cursor, self._page_rows, single):
+                while page := _fetch_page(cursor, self._page_rows, single, log_times):
                     yield page
                     done += len(page)
                 return
@@ -470,7 +473,7 @@ class Ros2BagContainer:
             # fetchmany dropped the rows it had fetched: get them again one by one.
             rows, problem = _rows_until_error(con, query, (*ids, done), self._page_rows)
             if rows:
-                page = _Page.of(rows, single)
+                page = _Page.of(rows, single, log_times)
                 yield page
                 done += len(page)
             if problem is None and not rows:

@@ -145,7 +145,9 @@ def _offsets(sizes: _I64) -> _I64:
     return offsets
 
 
-def _fetch_page(cursor: sqlite3.Cursor, rows: int, single: bool) -> _Page | None:
+def _fetch_page(
+    cursor: sqlite3.Cursor, rows: int, single: bool, log_times: bool = True
+) -> _Page | None:
     """The next page of rows as arrays, None at the end.
 
     The cyclic garbage collector is paused meanwhile: the ~10^5 row tuples of a page live until
@@ -155,7 +157,7 @@ def _fetch_page(cursor: sqlite3.Cursor, rows: int, single: bool) -> _Page | None
     gc.disable()
     try:
         fetched = cursor.fetchmany(rows)
-        return _Page.of(fetched, single) if fetched else None
+        return _Page.of(fetched, single, log_times) if fetched else None
     finally:
         if enabled:
             gc.enable()
@@ -189,10 +191,14 @@ class _Page:
         return int(self.sizes.size)
 
     @classmethod
-    def of(cls, rows: list[Any], single: bool) -> _Page:
+    def of(cls, rows: list[Any], single: bool, log_times: bool = True) -> _Page:
+        """Rows ``([topic_id,] [timestamp,] data)``; without ``log_times`` they are zero."""
         n = len(rows)
         data = list(map(itemgetter(-1), rows))
-        log = np.fromiter(map(itemgetter(-2), rows), dtype=np.int64, count=n)
+        if log_times:
+            log = np.fromiter(map(itemgetter(-2), rows), dtype=np.int64, count=n)
+        else:
+            log = np.zeros(n, dtype=np.int64)
         topic_ids = None if single else np.fromiter(map(itemgetter(0), rows), np.int64, count=n)
         sizes = np.fromiter(map(len, data), dtype=np.int64, count=n)
         buffer = np.frombuffer(b"".join(data), dtype=np.uint8)
