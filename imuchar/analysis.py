@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import itertools
-import os
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
@@ -153,27 +152,6 @@ def analyse_channel(
     )  # fmt: skip
 
 
-#: Memory the channels in flight may take beyond the log: this share of the decoded
-#: arrays, plus :data:`_SPARE_BYTES` (issue 6: a peak within 1.5x the arrays + 200 MB).
-_SPARE_SHARE = 0.5
-_SPARE_BYTES = 150e6
-
-
-def _threads(log: ImuLog) -> int:
-    """Channels to analyse at once: one per core (at most 6), as many as memory allows.
-
-    Each channel in flight holds a copy of its samples and its phase, 16 bytes a sample; the
-    channels run together only while those fit in :data:`_SPARE_SHARE` of the decoded
-    arrays plus :data:`_SPARE_BYTES` (two at a time up to about 5e7 samples a channel, one
-    beyond).
-    """
-    stamps = {id(s.time_s): s.time_s.nbytes for s in log.sensors}  # often one, shared
-    decoded = sum(s.data.nbytes for s in log.sensors) + sum(stamps.values())
-    longest = max((s.data.shape[0] for s in log.sensors), default=0)
-    fit = int((_SPARE_SHARE * decoded + _SPARE_BYTES) // max(16 * longest, 1))
-    return max(1, min(os.cpu_count() or 1, 6, fit))
-
-
 def _map_threads(
     fn: Callable[[_Job], ChannelAnalysis], work: list[_Job], threads: int
 ) -> list[ChannelAnalysis]:
@@ -199,7 +177,7 @@ def analyse_log(
     confidence: float = 0.683,
     gaps: GapPolicy = "segments",
     outliers: OutlierPolicy = "keep",
-    threads: int | None = None,
+    threads: int = 1,
 ) -> LogAnalysis:
     """Allan curve and IEEE 952 terms of every axis of every sensor in ``log``.
 
@@ -218,11 +196,13 @@ def analyse_log(
     outliers : {"keep", "remove"}
         Single-sample spikes (:func:`imuchar.checks.find_spikes`) are always reported;
         ``"remove"`` replaces each by the mean of its neighbours first.
-    threads : int, optional
-        Channels analysed at once (default: one per core, at most 6, and no more than fit
-        in half the decoded arrays' memory, see :func:`_threads`).  numpy releases the GIL
-        in the passes over the samples, so the channels share the cores; the results do
-        not depend on it.
+    threads : int
+        Channels analysed at once, on threads (numpy releases the GIL in the passes over the
+        samples); the results do not depend on it.  Each channel in flight holds a copy of
+        its samples and its phase, 16 bytes a sample.  One by default: on the 2-core test
+        machine two were slower, 0.45-0.55 s against 0.27-0.39 s for an hour at 200 Hz and
+        6.4-7.4 s against 4.9-6.4 s for 10 hours at 400 Hz (the passes share the memory
+        bandwidth, and the many small steps of the fit and intervals the GIL).
 
     Returns
     -------
@@ -243,7 +223,7 @@ def analyse_log(
             gaps=gaps, outliers=outliers,
         )  # fmt: skip
 
-    channels = _map_threads(one, work, _threads(log) if threads is None else threads)
+    channels = _map_threads(one, work, threads)
     warnings += [ch.clipping for ch in channels if ch.clipping]
     for ch in channels:
         rate = ch.curve.rate_hz

@@ -252,10 +252,8 @@ def analyse_logs(
     if jobs < 1:
         raise InputError(f"--jobs {jobs}: give at least 1")
     names = labels(paths)
-    # Logs in parallel processes use the cores already: one thread per log's channels then.
-    per_log = {"threads": 1} if jobs > 1 and len(paths) > 1 else {}
     work = [
-        _Job(p, n, dict(reader or {}), {**per_log, **(analysis or {})},
+        _Job(p, n, dict(reader or {}), dict(analysis or {}),
              None if out_dir is None else str(out_dir), plot_format)
         for p, n in zip(paths, names, strict=True)
     ]  # fmt: skip

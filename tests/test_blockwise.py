@@ -6,7 +6,6 @@ whole array; sizes are chosen to put features on and beside the block boundaries
 
 from __future__ import annotations
 
-import os
 from fractions import Fraction
 
 import numpy as np
@@ -124,24 +123,3 @@ def test_channels_on_threads_give_what_one_thread_gives() -> None:
     assert to_json_text(one) == to_json_text(many)  # every number it reports
     with pytest.raises(InputError, match="threads must be at least 1"):
         analyse_log(log, threads=0)
-
-
-def test_channels_run_together_only_while_their_memory_fits() -> None:
-    from imuchar.analysis import _threads
-    from imuchar.io.timing import uniform_time
-    from imuchar.records import ImuLog, LogSource
-
-    def log_of(n: int) -> ImuLog:  # zero-stride arrays: the sizes without the memory
-        timing = uniform_time(2, 1000.0, label="x", hint="").timing
-        data = np.broadcast_to(np.zeros(3), (n, 3))
-        stamps = np.broadcast_to(np.zeros(1), (n,))
-        gyro = SensorSeries("gyro", stamps, data, timing)
-        accel = SensorSeries("accel", stamps, data, timing)
-        return ImuLog(LogSource("x", "csv", None, "rate"), gyro, accel, ())
-
-    cores = min(os.cpu_count() or 1, 6)
-    assert _threads(log_of(720_000)) == cores
-    # 8.64e7 samples a channel: decoded 4.8 GB; two channels in flight would take 2.8 GB,
-    # more than half of it plus 150 MB (the budget that keeps the peak within 1.5x + 200 MB)
-    assert _threads(log_of(86_400_000)) == 1
-    assert _threads(log_of(14_400_000)) == min(cores, 2)

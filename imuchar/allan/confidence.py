@@ -22,6 +22,7 @@ References
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -308,8 +309,10 @@ def edf(estimator: Estimator, alpha: npt.ArrayLike, m: npt.ArrayLike, n_samples:
     return result
 
 
+@functools.lru_cache(maxsize=4096)
 def _edf_one(estimator: Estimator, alpha: int, m: int, n_samples: int) -> float:
-    """EDF at one tau; arguments already checked."""
+    """EDF at one tau; arguments already checked.  Cached: the channels of a log share their
+    taus and length, and mostly their noise types (0.06 s of the hour's 0.3 s analysis)."""
     n_phase = n_samples + 1
     if estimator == "total":
         return _total_edf(alpha, m, n_samples)
