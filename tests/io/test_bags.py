@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -170,13 +171,30 @@ def test_a_cut_log_is_read_as_far_as_it_goes_with_a_warning(tmp_path: Path) -> N
     assert 4000 < doc["source"]["samples"] < 8000
 
 
+def _unstamped_imu(store: Any, rng: np.random.Generator) -> bytes:
+    """A CDR sensor_msgs/Imu whose header.stamp is zero (as some drivers leave it)."""
+    types = store.types
+    vec = types["geometry_msgs/msg/Vector3"]
+    msg = types["sensor_msgs/msg/Imu"](
+        header=types["std_msgs/msg/Header"](
+            stamp=types["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id="imu"
+        ),
+        orientation=types["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0),
+        orientation_covariance=np.zeros(9),
+        angular_velocity=vec(*rng.normal(0, 1e-3, 3)),
+        angular_velocity_covariance=np.zeros(9),
+        linear_acceleration=vec(*rng.normal(0, 1e-2, 3)),
+        linear_acceleration_covariance=np.zeros(9),
+    )
+    return bytes(store.serialize_cdr(msg, "sensor_msgs/msg/Imu"))
+
+
 def test_header_stamps_all_zero_fall_back_to_log_time(tmp_path: Path) -> None:
     """Some drivers never fill header.stamp: imuchar says so and uses the receive time."""
     from mcap.writer import Writer
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_HUMBLE)
-    types = store.types
     definition, _ = store.generate_msgdef("sensor_msgs/msg/Imu", ros_version=2)
     rng = np.random.default_rng(8)
     path = tmp_path / "zero.mcap"
@@ -185,20 +203,9 @@ def test_header_stamps_all_zero_fall_back_to_log_time(tmp_path: Path) -> None:
         writer.start(profile="ros2", library="test")
         schema = writer.register_schema("sensor_msgs/msg/Imu", "ros2msg", definition.encode())
         channel = writer.register_channel("/imu", "cdr", schema)
-        zero = types["builtin_interfaces/msg/Time"](sec=0, nanosec=0)
-        vec = types["geometry_msgs/msg/Vector3"]
         for k in range(2000):
-            msg = types["sensor_msgs/msg/Imu"](
-                header=types["std_msgs/msg/Header"](stamp=zero, frame_id="imu"),
-                orientation=types["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0),
-                orientation_covariance=np.zeros(9),
-                angular_velocity=vec(*rng.normal(0, 1e-3, 3)),
-                angular_velocity_covariance=np.zeros(9),
-                linear_acceleration=vec(*rng.normal(0, 1e-2, 3)),
-                linear_acceleration_covariance=np.zeros(9),
-            )
             t = 1_700_000_000_000_000_000 + k * 5_000_000  # 200 Hz receive times
-            data = bytes(store.serialize_cdr(msg, "sensor_msgs/msg/Imu"))
+            data = _unstamped_imu(store, rng)
             writer.add_message(channel, log_time=t, data=data, publish_time=t)
         writer.finish()
     log = read_log(path)
@@ -233,25 +240,13 @@ def test_sqlite3_bag_with_zero_header_stamps_is_read_again_with_its_log_times(
     from rosbags.typesys import Stores, get_typestore
 
     store = get_typestore(Stores.ROS2_HUMBLE)
-    types = store.types
     rng = np.random.default_rng(9)
     path = tmp_path / "zero_ros2"
-    vec = types["geometry_msgs/msg/Vector3"]
     with Writer(path, version=8) as writer:
         conn = writer.add_connection("/imu", "sensor_msgs/msg/Imu", typestore=store)
-        zero = types["builtin_interfaces/msg/Time"](sec=0, nanosec=0)
         for k in range(3000):
-            msg = types["sensor_msgs/msg/Imu"](
-                header=types["std_msgs/msg/Header"](stamp=zero, frame_id="imu"),
-                orientation=types["geometry_msgs/msg/Quaternion"](0.0, 0.0, 0.0, 1.0),
-                orientation_covariance=np.zeros(9),
-                angular_velocity=vec(*rng.normal(0, 1e-3, 3)),
-                angular_velocity_covariance=np.zeros(9),
-                linear_acceleration=vec(*rng.normal(0, 1e-2, 3)),
-                linear_acceleration_covariance=np.zeros(9),
-            )
             t = 1_700_000_000_000_000_000 + k * 4_000_000  # 250 Hz receive times
-            writer.write(conn, t, bytes(store.serialize_cdr(msg, "sensor_msgs/msg/Imu")))
+            writer.write(conn, t, _unstamped_imu(store, rng))
     log = read_log(path)
     assert log.source.time_source == "log"
     assert [w for w in log.warnings if "every header.stamp is zero" in w] == [
