@@ -13,7 +13,6 @@ its slope that touches the curve, read at tau = sqrt(3), 1, -, 3 and sqrt(2) s.
 from __future__ import annotations
 
 import math
-import threading
 from dataclasses import dataclass, field, replace
 from typing import Literal
 
@@ -204,8 +203,9 @@ def fit_noise(
         terms = _slopes(result)
     else:
         terms = _lsq(_thinned(result), min_share, min_significance)
+        bounds = _upper_bounds(result)  # from every point, not only the thinned ones
         terms = {
-            k: (t if t.resolved else replace(t, upper_bound=_upper_bound(result, i)))
+            k: (t if t.resolved else replace(t, upper_bound=float(bounds[i])))
             for i, (k, t) in enumerate(terms.items())
         }
     return NoiseFit(method, terms, floor, floor_tau, result)
@@ -257,36 +257,17 @@ def _thinned(result: AllanDeviation) -> AllanDeviation:
 BOUND_LEVEL = 0.99
 
 
-def _upper_limits(
-    variance: npt.NDArray[np.float64], edf: npt.NDArray[np.float64]
-) -> npt.NDArray[np.float64]:
-    """Each point's one-sided :data:`BOUND_LEVEL` upper limit of the variance.
-
-    The same for every term of a curve, whose terms are bounded one after the other: each
-    thread keeps its last curve's limits (curves are fitted on several threads at once).
-    """
-    key = (variance.tobytes(), edf.tobytes())
-    cache = _LIMITS.__dict__
-    if cache.get("key") != key:
-        nu = np.maximum(edf, 1e-3)
-        cache["value"] = variance * nu / chi2_quantile(1.0 - BOUND_LEVEL, nu)
-        cache["key"] = key
-    limits: npt.NDArray[np.float64] = cache["value"]
-    return limits
-
-
-_LIMITS = threading.local()
-
-
-def _upper_bound(result: AllanDeviation, k: int) -> float:
-    """Largest term k whose variance line stays below every point's 99 % upper limit.
+def _upper_bounds(result: AllanDeviation) -> npt.NDArray[np.float64]:
+    """Per term (Q, N, B, K, R), the largest whose variance line stays below every point's
+    99 % upper limit.
 
     The limit of each point is its chi-squared one-sided 99 % bound (edf from the curve), so
     that the minimum over many points is still a bound a true term rarely exceeds.
     """
-    upper = _upper_limits(result.variance, result.edf)
-    f = _basis(result.tau_s)[:, k]
-    return float(np.sqrt(np.min(upper / f)))
+    nu = np.maximum(result.edf, 1e-3)
+    upper = result.variance * nu / chi2_quantile(1.0 - BOUND_LEVEL, nu)
+    bounds: npt.NDArray[np.float64] = np.sqrt(np.min(upper[:, None] / _basis(result.tau_s), axis=0))
+    return bounds
 
 
 def _reason(name: str, result: AllanDeviation) -> str:
@@ -392,10 +373,8 @@ def _lsq(result: AllanDeviation, min_share: float, min_significance: float) -> d
             sigma = float(sd_c[k]) * math.sqrt(CORRELATION_INFLATION) / (2.0 * value)
             terms[name] = NoiseTerm(name, value, sigma, float(tau[best]))
         else:
-            terms[name] = NoiseTerm(
-                name, None, reason=_reason(name, result), upper_bound=_upper_bound(result, k)
-            )
-    return terms
+            terms[name] = NoiseTerm(name, None, reason=_reason(name, result))
+    return terms  # fit_noise sets the upper bounds of the terms not resolved
 
 
 def _local_slope(result: AllanDeviation, i: int) -> float:
@@ -418,6 +397,7 @@ def _slopes(
     if usable.sum() < 2:
         usable[:] = True
     terms: dict[str, NoiseTerm] = {}
+    bounds = _upper_bounds(result)
     for k, name in enumerate(TERM_NAMES):
         s = SLOPE[name]
         # the line of slope s that touches the curve
@@ -428,7 +408,7 @@ def _slopes(
         ok = 0 < i < last if name == "B" else abs(_local_slope(result, i) - s) <= tolerance
         if not ok:
             terms[name] = NoiseTerm(
-                name, None, reason=_reason(name, result), upper_bound=_upper_bound(result, k)
+                name, None, reason=_reason(name, result), upper_bound=float(bounds[k])
             )
             continue
         if name == "B":
