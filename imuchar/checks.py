@@ -130,20 +130,22 @@ def find_spikes(name: str, y: FloatArray, sigmas: float = SPIKE_SIGMAS) -> Spike
     return Spikes(name, (big[peak] + 1).astype(np.int64), a[peak] / sigma)
 
 
-def _residual_block(y: FloatArray, start: int, stop: int) -> FloatArray:
-    """|y[j+1] - (y[j] + y[j+2]) / 2| for j in start .. stop - 1."""
-    a = np.add(y[start:stop], y[start + 2 : stop + 2])
+def _residual(before: FloatArray, at: FloatArray, after: FloatArray) -> FloatArray:
+    """|at - (before + after) / 2|, elementwise (the same operations wherever it is taken)."""
+    a = np.add(before, after)
     np.multiply(a, -0.5, out=a)
-    np.add(a, y[start + 1 : stop + 1], out=a)
+    np.add(a, at, out=a)
     return np.abs(a, out=a)
+
+
+def _residual_block(y: FloatArray, start: int, stop: int) -> FloatArray:
+    """The residuals j = start .. stop - 1, |y[j+1] - (y[j] + y[j+2]) / 2|."""
+    return _residual(y[start:stop], y[start + 1 : stop + 1], y[start + 2 : stop + 2])
 
 
 def _residuals(y: FloatArray, j: npt.NDArray[np.int64]) -> FloatArray:
-    """:func:`_residual_block` at the residual indices ``j``, bit for bit."""
-    a = np.add(y[j], y[j + 2])
-    np.multiply(a, -0.5, out=a)
-    np.add(a, y[j + 1], out=a)
-    return np.abs(a, out=a)
+    """The residuals at the indices ``j``, bit for bit those of :func:`_residual_block`."""
+    return _residual(y[j], y[j + 1], y[j + 2])
 
 
 def remove_spikes(y: FloatArray, index: npt.NDArray[np.int64]) -> FloatArray:
