@@ -217,7 +217,7 @@ def analyse_log(
     work = [(name, series, axis) for series in log.sensors
             for axis, name in enumerate(series.channel_names)]  # fmt: skip
 
-    def one(job: tuple[str, SensorSeries, int]) -> ChannelAnalysis:
+    def one(job: _Job) -> ChannelAnalysis:
         return analyse_channel(
             *job, estimator=estimator, taus=taus, method=method, confidence=confidence,
             gaps=gaps, outliers=outliers,
