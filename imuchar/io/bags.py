@@ -129,18 +129,17 @@ class _Growing:
         self.log: npt.NDArray[np.int64] | None = np.empty(n, dtype=np.int64)
         # one (n, 3) array per sensor: the series take them as they are, without a copy
         self.vectors = [np.empty((n, 3), dtype=np.float64) for _ in range(n_sensors)]
-        self.capacity = n
         self.size = 0
 
     def extend(self, stamp: npt.NDArray[np.int64], log: npt.NDArray[np.int64],
                vectors: list[npt.NDArray[np.float64]]) -> None:  # fmt: skip
         end = self.size + stamp.size
-        if end > self.capacity:
-            grow = max(end, int(self.capacity * 1.5))
+        capacity = self.vectors[0].shape[0]
+        if end > capacity:
+            grow = max(end, int(capacity * 1.5))
             self.stamp = None if self.stamp is None else np.resize(self.stamp, grow)
             self.log = None if self.log is None else np.resize(self.log, grow)
             self.vectors = [np.resize(v, (grow, 3)) for v in self.vectors]
-            self.capacity = grow
         if self.stamp is not None:
             self.stamp[self.size : end] = stamp
             if self.log is not None and stamp.size and stamp.any():

@@ -70,11 +70,11 @@ def _analyse_column(raw: npt.NDArray[Any], unit: str | None, label: str) -> Time
     if unit is None:
         # From a strided sample of the stamps (the unit is a property of the whole column;
         # the full-length comparisons cost four column-sized temporaries on a long log).
-        sample = raw[:: max(1, raw.size // _UNIT_SAMPLE)]
+        stride = max(1, raw.size // _UNIT_SAMPLE)
+        sample = raw[::stride]
         integral = raw.dtype.kind == "i" or bool(np.all(sample == np.round(sample)))
         steps = np.diff(sample)
         steps = steps[steps > 0]
-        stride = max(1, raw.size // _UNIT_SAMPLE)
         unit = "ns" if integral and steps.size and np.median(steps) >= NS_MIN_STEP * stride else "s"
     divisor = TIME_DIVISOR[unit]
     hint = "pass --time-column NAME to use another column"
@@ -257,8 +257,7 @@ def build_log(
         if data is None:
             data = np.empty((n_rows, len(ch.columns)), dtype=np.float64)
             for i, c in enumerate(ch.columns):
-                data[:, i] = values[c]
-                del values[c]
+                data[:, i] = values.pop(c)
         for c in ch.columns:
             values.pop(c, None)
             columns.pop(c, None)
