@@ -68,3 +68,16 @@ class ReadInterrupted(KeyboardInterrupt):
             of += f" {self.unit}"
         share = f" ({100 * self.done / self.total:.0f}%)" if self.total > 0 else ""
         return f"interrupted while reading {self.path}: {got}{of}{share}"
+
+
+def caused_by_interrupt(exc: BaseException) -> bool:
+    """Whether ``exc`` is, or was raised while handling, a KeyboardInterrupt (a library that
+    turned Ctrl-C into an error of its own: pandas' parser, an extension's initialisation)."""
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, KeyboardInterrupt):
+            return True
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__
+    return False

@@ -9,7 +9,7 @@ import sys
 import click
 
 from imuchar import __version__
-from imuchar.errors import ImucharError
+from imuchar.errors import ImucharError, caused_by_interrupt
 
 
 class _Group(click.Group):
@@ -27,22 +27,10 @@ class _Group(click.Group):
         except ImportError as exc:
             # Ctrl-C while an extension module initialises (matplotlib's, for --plot) comes
             # out as "ImportError: initialization failed" chained to the KeyboardInterrupt.
-            if not _interrupted(exc):
+            if not caused_by_interrupt(exc):
                 raise
             click.echo("imuchar: interrupted", err=True)
             sys.exit(130)
-
-
-def _interrupted(exc: BaseException) -> bool:
-    """Whether a KeyboardInterrupt is among the causes of ``exc``."""
-    seen: set[int] = set()
-    cause: BaseException | None = exc
-    while cause is not None and id(cause) not in seen:
-        if isinstance(cause, KeyboardInterrupt):
-            return True
-        seen.add(id(cause))
-        cause = cause.__cause__ or cause.__context__
-    return False
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})

@@ -19,7 +19,7 @@ from typing import Any
 
 import pandas as pd
 
-from imuchar.errors import LogError, LogFormatError, ReadInterrupted
+from imuchar.errors import LogError, LogFormatError, ReadInterrupted, caused_by_interrupt
 from imuchar.io.columns import AccelUnit, GyroUnit, TimeUnit, select_columns, validate_options
 from imuchar.io.files import require_file, watch_interrupts
 from imuchar.io.tabular import build_log
@@ -115,7 +115,7 @@ def read_csv(
         except (KeyboardInterrupt, pd.errors.ParserError, ValueError) as exc:
             # Ctrl-C while the parser reads the file reaches us as KeyboardInterrupt, or as a
             # ParserError ("Calling read(nbytes) on source failed") that lost it.
-            if interrupted() or _interrupted(exc):
+            if interrupted() or caused_by_interrupt(exc):
                 raise ReadInterrupted(label, raw.tell(), file.stat().st_size, "bytes") from exc
             if isinstance(exc, KeyboardInterrupt):
                 raise
@@ -131,18 +131,6 @@ def read_csv(
     return build_log(
         label, "csv", columns, selection, opts, notes, unterminated=unterminated and limit is None
     )
-
-
-def _interrupted(exc: BaseException) -> bool:
-    """Whether ``exc`` is, or was raised while handling, a KeyboardInterrupt."""
-    seen: set[int] = set()
-    current: BaseException | None = exc
-    while current is not None and id(current) not in seen:
-        if isinstance(current, KeyboardInterrupt):
-            return True
-        seen.add(id(current))
-        current = current.__cause__ or current.__context__
-    return False
 
 
 class _Bounded(io.RawIOBase):
