@@ -7,7 +7,7 @@ from typing import Any
 import click
 
 from imuchar.allan.names import ESTIMATORS
-from imuchar.cli.options import PLOT_FORMATS, check_output, check_outputs
+from imuchar.cli.options import PLOT_FORMATS, check_output, check_outputs, write_outputs
 from imuchar.cli.reader_options import reader_kwargs, reader_options
 from imuchar.errors import InputError, RecordTooShortError
 
@@ -196,22 +196,7 @@ def allan(
 
         return allan_figure(analysis)
 
-    _write(texts, plot_path, figure)
-
-
-def _write(texts: dict[str, str], plot_path: str | None, figure: Any) -> None:
-    """Each text to its file, then the plot that ``figure()`` draws: every one atomically."""
-    from imuchar.atomic import atomic_output
-
-    for path, text in texts.items():
-        with atomic_output(path) as tmp:
-            tmp.write_text(text, encoding="utf-8")
-    if plot_path:
-        from imuchar.plot.allan import save_figure
-
-        fig = figure()
-        with atomic_output(plot_path) as tmp:
-            save_figure(fig, str(tmp), plot_path.rsplit(".", 1)[-1].lower())
+    write_outputs(texts, plot_path, figure)
 
 
 def _many(
@@ -269,7 +254,7 @@ def _many(
 
         return comparison_figure(comparison)
 
-    _write(texts, plot_path, figure)
+    write_outputs(texts, plot_path, figure)
     if comparison.failed:
         failed = len(comparison.failed)
         raise InputError(

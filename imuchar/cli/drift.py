@@ -6,7 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from imuchar.cli.options import PLOT_FORMATS, check_output
+from imuchar.cli.options import PLOT_FORMATS, check_output, write_outputs
 from imuchar.errors import InputError
 
 if TYPE_CHECKING:
@@ -154,7 +154,6 @@ def drift(
     together, beside each source's closed-form law.  Prints the errors at 1, 10, 30, 60 s ...
     up to the duration, with each source's share.
     """
-    from imuchar.atomic import atomic_output
     from imuchar.drift.predict import predict_drift
     from imuchar.drift.report import curves_csv, format_table, to_json_text
     from imuchar.records import Sensor
@@ -211,11 +210,10 @@ def drift(
 
         figure = drift_figure(prediction)
     click.echo(format_table(prediction), nl=False)
-    for path, text in texts.items():
-        with atomic_output(path) as tmp:
-            tmp.write_text(text, encoding="utf-8")
-    if plot_path and figure is not None:
-        from imuchar.plot.drift import save_figure
+    write_outputs(texts, plot_path, lambda: figure, _save_figure)
 
-        with atomic_output(plot_path) as tmp:
-            save_figure(figure, str(tmp), plot_path.rsplit(".", 1)[-1].lower())
+
+def _save_figure(fig: Any, path: str, fmt: str) -> None:
+    from imuchar.plot.drift import save_figure  # imported when a plot is saved
+
+    save_figure(fig, path, fmt)

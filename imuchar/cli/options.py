@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import click
@@ -13,6 +13,30 @@ from imuchar.errors import InputError
 
 #: The plot formats every command writes.
 PLOT_FORMATS = ("png", "svg", "pdf")
+
+
+def write_outputs(
+    texts: Mapping[str, str],
+    plot_path: str | None = None,
+    figure: Callable[[], Any] | None = None,
+    save: Callable[[Any, str, str], None] | None = None,
+) -> None:
+    """Each text to its file, then the plot that ``figure()`` draws, saved by ``save(fig,
+    path, format)`` (default :func:`imuchar.plot.allan.save_figure`, imported then): every
+    one atomically (complete, or the old file left as it was)."""
+    from imuchar.atomic import atomic_output
+
+    for path, text in texts.items():
+        with atomic_output(path) as tmp:
+            tmp.write_text(text, encoding="utf-8")
+    if plot_path and figure is not None:
+        if save is None:
+            from imuchar.plot.allan import save_figure
+
+            save = save_figure
+        fig = figure()
+        with atomic_output(plot_path) as tmp:
+            save(fig, str(tmp), plot_path.rsplit(".", 1)[-1].lower())
 
 
 def check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> None:

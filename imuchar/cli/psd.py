@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from imuchar.cli.options import PLOT_FORMATS, check_output
+from imuchar.cli.options import PLOT_FORMATS, check_output, write_outputs
 from imuchar.cli.reader_options import reader_kwargs, reader_options
 
 if TYPE_CHECKING:
@@ -84,24 +84,22 @@ def psd(
     The spectra are one-sided (scipy.signal.welch): white noise N shows as 2 N^2, so
     N = sqrt(plateau / 2).  The Allan fit's N of the same log is printed beside it.
     """
-    from imuchar.atomic import atomic_output
-
     for path in (json_path, csv_path):
         check_output(path)
     check_output(plot_path, PLOT_FORMATS)
     spectra = spectra_of(log, reader, segment_length, flatness, not no_allan)
     echo_spectra(spectra)
+    texts: dict[str, str] = {}
     if json_path or csv_path:
         from imuchar.spec.psd_report import spectra_csv, spectra_json_text
 
         for path, render in ((json_path, spectra_json_text), (csv_path, spectra_csv)):
             if path:
-                with atomic_output(path) as tmp:
-                    tmp.write_text(render(spectra), encoding="utf-8")
-    if plot_path:
-        from imuchar.plot.allan import save_figure
+                texts[path] = render(spectra)
+
+    def figure() -> Any:
         from imuchar.plot.psd import psd_figure
 
-        fig = psd_figure(spectra)
-        with atomic_output(plot_path) as tmp:
-            save_figure(fig, str(tmp), plot_path.rsplit(".", 1)[-1].lower())
+        return psd_figure(spectra)
+
+    write_outputs(texts, plot_path, figure)

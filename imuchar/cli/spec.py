@@ -7,7 +7,7 @@ from typing import Any
 
 import click
 
-from imuchar.cli.options import DURATION, check_output
+from imuchar.cli.options import DURATION, check_output, write_outputs
 from imuchar.cli.psd import echo_spectra, spectra_of, spectrum_options
 from imuchar.cli.reader_options import reader_options
 from imuchar.errors import InputError
@@ -152,7 +152,6 @@ def _spec(
     kalibr_path: str | None,
     rostopic: str,
 ) -> None:
-    from imuchar.atomic import atomic_output
     from imuchar.spec.conversions import read_white_noise
     from imuchar.spec.datasheet import merge_spec, parse_datasheet
     from imuchar.spec.files import load_spec, spec_to_json_text
@@ -220,6 +219,4 @@ def _spec(
     if white is not None:
         click.echo("")
     click.echo(format_spec(result, over_s), nl=False)
-    for path, text in texts_out.items():
-        with atomic_output(path) as tmp:
-            tmp.write_text(text, encoding="utf-8")
+    write_outputs(texts_out)

@@ -7,6 +7,9 @@ import numpy.typing as npt
 from matplotlib.figure import Figure
 
 from imuchar.drift.predict import QUANTITIES, DriftPrediction
+from imuchar.plot.allan import save_figure
+
+__all__ = ["drift_figure", "save_figure"]
 
 _TITLES = {
     "attitude_deg": "attitude error (deg)",
@@ -73,8 +76,3 @@ def drift_figure(prediction: DriftPrediction) -> Figure:
         fontsize=10,
     )
     return fig
-
-
-def save_figure(fig: Figure, path: str, fmt: str) -> None:
-    """Save ``fig`` to ``path`` in format ``fmt`` (png, svg or pdf)."""
-    fig.savefig(path, format=fmt, dpi=120)
