@@ -113,15 +113,34 @@ def test_term_sigma_covers_the_truth_about_68_percent_of_the_time() -> None:
         assert 9 <= count <= 22, (name, count, hits)
 
 
-def test_nnls_equals_scipy() -> None:
+def _nnls_by_enumeration(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The definition: the least-squares solution of the best feasible support of all."""
+    n = a.shape[1]
+    best, best_cost = np.zeros(n), float(b @ b)
+    for mask in range(1, 1 << n):
+        cols = [k for k in range(n) if mask >> k & 1]
+        x, *_ = np.linalg.lstsq(a[:, cols], b, rcond=None)
+        if np.all(x >= 0):
+            r = a[:, cols] @ x - b
+            if float(r @ r) < best_cost:
+                best_cost, best = float(r @ r), np.zeros(n)
+                best[cols] = x
+    return best
+
+
+def test_nnls_equals_enumeration_and_scipy() -> None:
     from scipy.optimize import nnls
 
     from imuchar.fit import _nnls
 
     rng = np.random.default_rng(9)
-    for _ in range(200):
+    supports = set()
+    for _ in range(300):
         a = rng.standard_normal((20, 5)) * rng.uniform(0.1, 10, 5)
         b = rng.standard_normal(20)
         ours, theirs = _nnls(a, b), nnls(a, b)[0]
+        np.testing.assert_array_equal(ours, _nnls_by_enumeration(a, b))  # the same solve
         assert np.linalg.norm(a @ ours - b) <= np.linalg.norm(a @ theirs - b) * (1 + 1e-9) + 1e-12
         np.testing.assert_allclose(ours, theirs, atol=1e-8)
+        supports.add(tuple(ours > 0))
+    assert len(supports) == 32  # every support is met, the empty and the full one among them
