@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
+from imuchar import forked
 from imuchar.allan.deviation import AllanDeviation, allan_deviation
 from imuchar.allan.estimators import Estimator
 from imuchar.allan.taus import TauSpec
@@ -152,20 +152,23 @@ def analyse_channel(
     )  # fmt: skip
 
 
-def _map_threads(
-    fn: Callable[[_Job], ChannelAnalysis], work: list[_Job], threads: int
-) -> list[ChannelAnalysis]:
-    """``[fn(w) for w in work]``, on ``threads`` threads."""
-    if isinstance(threads, bool) or threads < 1:
-        raise InputError(f"threads must be at least 1, got {threads!r}")
-    n = min(len(work), threads)
-    if n <= 1:
-        return [fn(w) for w in work]
-    pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="imuchar-channel")
-    try:
-        return list(pool.map(fn, work))
-    finally:  # on Ctrl-C, do not wait for the channels still running
-        pool.shutdown(wait=False, cancel_futures=True)
+#: Bytes a channel in flight holds beyond the log (its samples, its phase, the passes' blocks).
+_CHANNEL_BYTES_PER_SAMPLE = 32
+
+
+def _pieces(work: list[_Job], processes: int) -> list[list[_Job]]:
+    """``work`` cut into at most ``processes`` runs of channels, as even as they come; fewer
+    where the copies' memory would pass :data:`imuchar.forked.COPY_BUDGET_BYTES`, none for a
+    record shorter than :data:`imuchar.forked.MIN_SAMPLES`."""
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise InputError(f"processes must be a whole number, at least 1; got {processes!r}")
+    samples = max((job[1].data.shape[0] for job in work), default=0)
+    if samples < forked.MIN_SAMPLES:
+        return [work]
+    affordable = 1 + forked.COPY_BUDGET_BYTES // max(1, _CHANNEL_BYTES_PER_SAMPLE * samples)
+    n = max(1, min(processes, len(work), affordable))
+    edges = [k * len(work) // n for k in range(n + 1)]
+    return [work[a:b] for a, b in itertools.pairwise(edges)]
 
 
 def analyse_log(
@@ -177,7 +180,7 @@ def analyse_log(
     confidence: float = 0.683,
     gaps: GapPolicy = "segments",
     outliers: OutlierPolicy = "keep",
-    threads: int = 1,
+    processes: int = 1,
 ) -> LogAnalysis:
     """Allan curve and IEEE 952 terms of every axis of every sensor in ``log``.
 
@@ -196,13 +199,14 @@ def analyse_log(
     outliers : {"keep", "remove"}
         Single-sample spikes (:func:`imuchar.checks.find_spikes`) are always reported;
         ``"remove"`` replaces each by the mean of its neighbours first.
-    threads : int
-        Channels analysed at once, on threads (numpy releases the GIL in the passes over the
-        samples); the results do not depend on it.  Each channel in flight holds a copy of
-        its samples and its phase, 16 bytes a sample.  One by default: on the 2-core test
-        machine two were slower, 0.45-0.55 s against 0.27-0.39 s for an hour at 200 Hz and
-        6.4-7.4 s against 4.9-6.4 s for 10 hours at 400 Hz (the passes share the memory
-        bandwidth, and the many small steps of the fit and intervals the GIL).
+    processes : int
+        Channels analysed at once, each run of them in a forked copy of this process
+        (:mod:`imuchar.forked`: Linux, no other thread running; elsewhere one by one).  The
+        results do not depend on it.  Each copy holds its channel's samples and phase, about
+        32 bytes a sample: fewer copies are used where they would pass
+        :data:`imuchar.forked.COPY_BUDGET_BYTES` together.  An hour at 200 Hz on the 2-core
+        test machine: 0.18-0.20 s with 2 against 0.25-0.32 s with 1.  (Threads were measured
+        slower than one: the many small steps of the fit and intervals share the GIL.)
 
     Returns
     -------
@@ -223,7 +227,11 @@ def analyse_log(
             gaps=gaps, outliers=outliers,
         )  # fmt: skip
 
-    channels = _map_threads(one, work, threads)
+    def run(piece: list[_Job]) -> Callable[[], list[ChannelAnalysis]]:
+        return lambda: [one(job) for job in piece]
+
+    done = forked.in_parallel([run(piece) for piece in _pieces(work, processes)])
+    channels = [channel for piece in done for channel in piece]
     warnings += [ch.clipping for ch in channels if ch.clipping]
     for ch in channels:
         rate = ch.curve.rate_hz

@@ -104,8 +104,11 @@ def test_an_in_order_log_builds_no_index_until_asked() -> None:
     np.testing.assert_array_equal(shuffled[b.keep], ns)
 
 
-def test_channels_on_threads_give_what_one_thread_gives() -> None:
-    from imuchar.analysis import analyse_log
+def test_channels_in_forked_copies_give_what_one_process_gives(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from imuchar import forked
+    from imuchar.analysis import _pieces, analyse_log
     from imuchar.report import to_json_text
     from imuchar.simulate import NoiseModel, simulate
 
@@ -114,12 +117,23 @@ def test_channels_on_threads_give_what_one_thread_gives() -> None:
         gyro=NoiseModel(random_walk=1e-3, rate_random_walk=1e-5),
         accel=NoiseModel(random_walk=2e-3),
     )  # fmt: skip
-    one = analyse_log(log, threads=1)
-    many = analyse_log(log, threads=4)
-    assert [c.name for c in many.channels] == [c.name for c in one.channels]
-    for a, b in zip(one.channels, many.channels, strict=True):
-        assert a.curve.deviation.tobytes() == b.curve.deviation.tobytes()
-        assert a.curve.upper.tobytes() == b.curve.upper.tobytes()
-    assert to_json_text(one) == to_json_text(many)  # every number it reports
-    with pytest.raises(InputError, match="threads must be at least 1"):
-        analyse_log(log, threads=0)
+    one = analyse_log(log, processes=1)
+    assert len(_pieces([("g", log.gyro, 0)] * 6, 4)) == 1  # 120,000 samples: not worth a copy
+    monkeypatch.setattr(forked, "MIN_SAMPLES", 0)
+    work = [("g", log.gyro, 0)] * 6
+    assert [len(p) for p in _pieces(work, 4)] == [1, 2, 1, 2]
+    assert [len(p) for p in _pieces(work, 9)] == [1] * 6
+    for processes in (2, 4):
+        many = analyse_log(log, processes=processes)
+        assert [c.name for c in many.channels] == [c.name for c in one.channels]
+        for a, b in zip(one.channels, many.channels, strict=True):
+            assert a.curve.deviation.tobytes() == b.curve.deviation.tobytes()
+            assert a.curve.upper.tobytes() == b.curve.upper.tobytes()
+        assert to_json_text(one) == to_json_text(many)  # every number it reports
+    # 32 bytes a sample in each copy: 120,000 samples fit 3.84 MB for one copy, not for two
+    monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 32 * 120_000)
+    assert len(_pieces(work, 4)) == 2
+    monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 32 * 120_000 - 1)
+    assert len(_pieces(work, 4)) == 1
+    with pytest.raises(InputError, match="processes must be a whole number, at least 1"):
+        analyse_log(log, processes=0)

@@ -1,0 +1,199 @@
+"""Pieces of a job at once: the first here, the others in forked copies of this process.
+
+On Linux a fork costs about a millisecond and the copy sees every array of this process
+without copying it, where a fresh interpreter (``spawn``, ``forkserver``) costs 0.15-0.2 s of
+start-up and a copy of the data: as much as the whole analysis of an hour's log.  The copy is
+only an accelerator.  Whatever goes wrong in it (an exception, a signal, no memory, a result
+that does not pickle), this process does that piece itself, so the results and the errors are
+the same with the copy or without it.
+
+Only where a fork is safe: Linux (on macOS the system libraries are not fork-safe), in a
+process with no other Python thread.  numpy's OpenBLAS keeps a pool of threads of its own; it
+stops them in its ``pthread_atfork`` handler, which is why Python's warning about forking a
+multi-threaded process (3.12 and later; it counts the OpenBLAS threads) is silenced here.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import signal
+import struct
+import sys
+import threading
+import warnings
+from collections.abc import Callable, Sequence
+from typing import Any, NoReturn, TypeVar
+
+__all__ = ["COPY_BUDGET_BYTES", "MIN_SAMPLES", "can_fork", "in_parallel"]
+
+#: What the copies may add to the peak memory together: callers use fewer copies (or none)
+#: where their pieces would need more.  It is the 200 MB over the decoded arrays that the
+#: memory target of a long log allows (1.5 times the arrays plus 200 MB).
+COPY_BUDGET_BYTES = 200_000_000
+#: Samples (per channel, or messages to read) below which a copy costs more than it saves:
+#: a fork and the result's way back take a few milliseconds, what 200,000 samples take to
+#: read or to analyse on one core.
+MIN_SAMPLES = 200_000
+
+T = TypeVar("T")
+
+_LENGTH = struct.Struct("<q")
+_FAILED = -1  # the copy's one word when its piece failed: this process redoes the piece
+_LOST = object()  # what :func:`_receive` gives for a copy that failed
+
+
+def can_fork() -> bool:
+    """Whether :func:`in_parallel` would fork here (Linux, ``os.fork``, no other Python thread)."""
+    return (
+        sys.platform.startswith("linux")
+        and hasattr(os, "fork")
+        and threading.active_count() == 1
+        and threading.current_thread() is threading.main_thread()
+    )
+
+
+def in_parallel(parts: Sequence[Callable[[], T]], *, fork: bool = True) -> list[T]:
+    """``[part() for part in parts]``, the first here and each other in a forked copy.
+
+    Parameters
+    ----------
+    parts : sequence of callable
+        The work, cut in pieces; what each but the first returns must pickle (numpy arrays
+        travel as raw bytes, out of band).  No piece may depend on another's side effects:
+        a copy's changes to memory are its own.
+    fork : bool
+        False runs every piece here, one after the other (as where :func:`can_fork` is False).
+
+    Returns
+    -------
+    list
+        What each piece returned, in order.
+
+    Raises
+    ------
+    Exception
+        What the first piece raises; and what another raises when this process redoes it after
+        its copy failed.
+    """
+    if len(parts) < 2 or not (fork and can_fork()):
+        return [part() for part in parts]
+    copies: list[tuple[int, int] | None] = []  # (pid, read end of its pipe) of each copy
+    try:
+        for part in parts[1:]:
+            copies.append(_start(part))
+        results: list[Any] = [parts[0]()]
+        for i, copy in enumerate(copies):
+            if copy is None:
+                results.append(_LOST)
+                continue
+            pid, read_fd = copy
+            results.append(_receive(read_fd))
+            os.close(read_fd)
+            _reap(pid)
+            copies[i] = None
+    finally:
+        for copy in copies:  # on an error or Ctrl-C here: the copies still running
+            if copy is not None:
+                os.close(copy[1])
+                _stop(copy[0])
+    return [part() if got is _LOST else got for part, got in zip(parts, results, strict=True)]
+
+
+def _start(part: Callable[[], Any]) -> tuple[int, int] | None:
+    """Fork a copy that runs ``part``: its pid and the read end of its pipe (None: no fork)."""
+    read_fd, write_fd = os.pipe()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)  # OpenBLAS: see above
+            pid = os.fork()
+    except OSError:  # no memory or no process left for a copy: the piece is done here
+        os.close(read_fd)
+        os.close(write_fd)
+        return None
+    if pid == 0:  # the copy: never returns into the caller's frames
+        os.close(read_fd)
+        _child(part, write_fd)
+    os.close(write_fd)
+    return pid, read_fd
+
+
+def _child(work: Callable[[], Any], fd: int) -> NoReturn:
+    """Run ``work`` and send its result up the pipe; end the process without cleaning up."""
+    status = 1
+    try:
+        signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C: the parent reports it
+        try:
+            buffers: list[pickle.PickleBuffer] = []
+            head = pickle.dumps(work(), protocol=5, buffer_callback=buffers.append)
+            views = [b.raw() for b in buffers]
+        except BaseException:
+            _write_all(fd, _LENGTH.pack(_FAILED))
+        else:
+            _write_all(fd, _LENGTH.pack(len(views)) + _LENGTH.pack(len(head)) + head)
+            for view in views:
+                _write_all(fd, _LENGTH.pack(view.nbytes))
+                _write_all(fd, view)
+            status = 0
+    finally:
+        os._exit(status)
+
+
+def _write_all(fd: int, data: bytes | memoryview) -> None:
+    view = memoryview(data).cast("B")
+    while view.nbytes:
+        view = view[os.write(fd, view) :]
+
+
+def _read_exactly(fd: int, n: int) -> bytearray | None:
+    out = bytearray(n)
+    view = memoryview(out)
+    got = 0
+    while got < n:
+        k = os.readv(fd, [view[got:]])
+        if k == 0:
+            return None  # the copy ended early
+        got += k
+    return out
+
+
+def _read_length(fd: int) -> int | None:
+    raw = _read_exactly(fd, _LENGTH.size)
+    return None if raw is None else int(_LENGTH.unpack(raw)[0])
+
+
+def _receive(fd: int) -> Any:
+    """The copy's result, or :data:`_LOST` if it failed or ended before sending it all."""
+    count = _read_length(fd)
+    if count is None or count == _FAILED:
+        return _LOST
+    size = _read_length(fd)
+    head = None if size is None else _read_exactly(fd, size)
+    if head is None:
+        return _LOST
+    buffers = []
+    for _ in range(count):
+        size = _read_length(fd)
+        buffer = None if size is None else _read_exactly(fd, size)
+        if buffer is None:
+            return _LOST
+        buffers.append(buffer)
+    try:
+        return pickle.loads(head, buffers=buffers)
+    except Exception:
+        return _LOST
+
+
+def _reap(pid: int) -> None:
+    try:
+        os.waitpid(pid, 0)
+    except ChildProcessError:
+        pass
+
+
+def _stop(pid: int) -> None:
+    try:
+        os.kill(pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    _reap(pid)
