@@ -219,6 +219,7 @@ def analyse_logs(
     paths: Sequence[str],
     *,
     jobs: int = 1,
+    processes: int = 1,
     reader: dict[str, Any] | None = None,
     analysis: dict[str, Any] | None = None,
     out_dir: str | os.PathLike[str] | None = None,
@@ -233,6 +234,9 @@ def analyse_logs(
         The logs (see :func:`expand_logs` for folders).
     jobs : int
         Worker processes; 1 analyses the logs one after the other in this process.
+    processes : int
+        The ``processes`` of :func:`imuchar.read_log` and
+        :func:`imuchar.analysis.analyse_log` for each log.
     reader, analysis : dict
         Keyword arguments of :func:`imuchar.read_log` and :func:`imuchar.analysis.analyse_log`,
         the same for every log.
@@ -253,7 +257,8 @@ def analyse_logs(
         raise InputError(f"--jobs {jobs}: give at least 1")
     names = labels(paths)
     work = [
-        _Job(p, n, dict(reader or {}), dict(analysis or {}),
+        _Job(p, n, {**(reader or {}), "processes": processes},
+             {**(analysis or {}), "processes": processes},
              None if out_dir is None else str(out_dir), plot_format)
         for p, n in zip(paths, names, strict=True)
     ]  # fmt: skip

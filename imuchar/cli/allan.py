@@ -94,9 +94,10 @@ def parse_taus(text: str) -> Any:
 @click.option(
     "--jobs",
     type=click.IntRange(1),
-    default=1,
-    show_default=True,
-    help="Several logs: analyse this many at once, in separate processes.",
+    default=None,
+    help="Processes at once. One log: read and analysed in up to this many parts at once "
+    "(default: one per CPU; 1 for one process). Several logs: this many logs at once, each "
+    "in one process (default 1: one log at a time, each on every CPU).",
 )
 @click.option(
     "--out-dir",
@@ -116,7 +117,7 @@ def allan(
     plot_path: str | None,
     kalibr_path: str | None,
     rostopic: str,
-    jobs: int,
+    jobs: int | None,
     out_dir: str | None,
     **reader: Any,
 ) -> None:
@@ -149,7 +150,8 @@ def allan(
     for path in (json_path, csv_path, kalibr_path):
         check_output(path)
     check_output(plot_path, PLOT_FORMATS)
-    data = read_log(log, **reader_kwargs(reader))
+    processes = jobs or _cpus()
+    data = read_log(log, processes=processes, **reader_kwargs(reader))
 
     from imuchar.analysis import analyse_log
     from imuchar.report import (
@@ -168,7 +170,7 @@ def allan(
                 "imu.yaml needs both sensors; leave out --kalibr"
             )
     try:
-        analysis = analyse_log(data, **options)
+        analysis = analyse_log(data, processes=processes, **options)
     except RecordTooShortError as exc:  # the library's message does not name the log
         raise RecordTooShortError(
             f"{log}: {exc}; an analysis needs a log of many samples (minutes of them): record "
@@ -199,11 +201,20 @@ def allan(
     write_outputs(texts, plot_path, figure)
 
 
+def _cpus() -> int:
+    """The CPUs this process may run on."""
+    import os
+
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
+
+
 def _many(
     paths: list[str],
     options: dict[str, Any],
     reader: dict[str, Any],
-    jobs: int,
+    jobs: int | None,
     out_dir: str | None,
     json_path: str | None,
     csv_path: str | None,
@@ -239,8 +250,8 @@ def _many(
     if plot_path and out_dir:
         plot_format = plot_path.rsplit(".", 1)[-1].lower()
     comparison = analyse_logs(
-        paths, jobs=jobs, reader=kwargs, analysis=options, out_dir=out_dir,
-        plot_format=plot_format, on_done=report,
+        paths, jobs=jobs or 1, processes=_cpus() if jobs in (None, 1) else 1, reader=kwargs,
+        analysis=options, out_dir=out_dir, plot_format=plot_format, on_done=report,
     )  # fmt: skip
     click.echo(comparison_table(comparison), nl=False)
     texts = {}

@@ -100,8 +100,9 @@ TABLE_OPTIONS = frozenset(
 )  # fmt: skip
 #: Options of the MCAP and ROS bag readers.
 MESSAGE_OPTIONS = frozenset(
-    {"topic", "gyro_topic", "accel_topic", "time", "progress", "gyro_unit", "accel_unit", "sensor"}
-)
+    {"topic", "gyro_topic", "accel_topic", "time", "progress", "gyro_unit", "accel_unit", "sensor",
+     "processes"}
+)  # fmt: skip
 _OPTION_NAME = {"rate_hz": "--rate", "time": "--time", "progress": "progress"}
 
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -230,7 +231,9 @@ def read_log(path: str | os.PathLike[str], *, format: str | None = None, **optio
     **options
         Passed to the reader: for CSV and Parquet, ``time_column``, ``gyro_columns``,
         ``accel_columns``, ``gyro_unit``, ``accel_unit``, ``rate_hz``, ``time_unit`` (see
-        :func:`imuchar.io.csv_reader.read_csv`).
+        :func:`imuchar.io.csv_reader.read_csv`); for ROS and MCAP logs, ``topic``,
+        ``gyro_topic``, ``accel_topic``, ``time``, ``gyro_unit``, ``accel_unit``, ``sensor``,
+        ``progress`` and ``processes`` (see :func:`imuchar.io.bags.read_container`).
 
     Returns
     -------
@@ -261,7 +264,7 @@ def read_log(path: str | os.PathLike[str], *, format: str | None = None, **optio
             continue
         if key not in TABLE_OPTIONS | MESSAGE_OPTIONS:
             raise InputError(f"read_log: unknown option {key!r}")
-        if key == "progress":
+        if key in ("progress", "processes"):  # a table is read in one process, without a bar
             continue
         flag = _OPTION_NAME.get(key, "--" + key.replace("_", "-"))
         kind = "ROS and MCAP logs" if key in MESSAGE_OPTIONS else "CSV and Parquet logs"

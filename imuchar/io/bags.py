@@ -11,12 +11,13 @@ import functools
 import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.errors import InputError, LogError, ReadInterrupted
+from imuchar import forked
+from imuchar.errors import ImucharError, InputError, LogError, ReadInterrupted
 from imuchar.io.columns import ABSURD_VALUE, SENSOR_UNITS, UNIT_SCALE
 from imuchar.io.files import watch_interrupts
 from imuchar.io.memory import check_memory
@@ -150,30 +151,156 @@ class _Growing:
             mine[self.size : end] = given
         self.size = end
 
+    def trimmed(self) -> _Growing:
+        """The same store with its arrays cut to what was filled (views): what a part sends."""
+        out = _Growing.__new__(_Growing)
+        n = out.size = self.size
+        out.stamp = None if self.stamp is None else self.stamp[:n]
+        out.log = None if self.log is None else self.log[:n]
+        out.vectors = [v[:n] for v in self.vectors]
+        return out
 
-def _progress(container: Container, enabled: bool) -> Callable[[int], None]:
-    """A progress callback (bytes read so far): a bar on stderr after PROGRESS_DELAY_S."""
-    if not enabled or not sys.stderr.isatty():
-        return lambda position: None
-    from tqdm import tqdm
+    def absorb(self, other: _Growing) -> None:
+        """Append what ``other`` holds: the messages of the next part of the file."""
+        n = other.size
+        if other.log is None:
+            self.log = None  # the other part met a non-zero header stamp
+        stamp = other.stamp if other.stamp is not None else other.log
+        assert stamp is not None  # a store keeps header stamps, log times or both
+        log = other.log if other.log is not None else stamp
+        self.extend(stamp[:n], log[:n], [v[:n] for v in other.vectors])
 
-    bar = tqdm(
-        total=container.size_bytes, unit="B", unit_scale=True, delay=PROGRESS_DELAY_S,
-        desc=f"reading {container.path}", file=sys.stderr, leave=False,
-    )  # fmt: skip
-    state = {"last": 0, "open": True}
 
-    def update(position: int) -> None:
-        if not state["open"]:
+class _Progress:
+    """A progress callback (bytes read so far): a bar on stderr after PROGRESS_DELAY_S, on a
+    terminal only.  ``position`` is the last one given."""
+
+    def __init__(self, container: Container, enabled: bool) -> None:
+        self.position = 0
+        self.total = container.size_bytes
+        self._bar: Any = None
+        if enabled and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            class Bar(tqdm):  # type: ignore[misc]
+                monitor_interval = 0  # no monitor thread: the read may fork (imuchar.forked)
+
+            self._bar = Bar(
+                total=self.total, unit="B", unit_scale=True, delay=PROGRESS_DELAY_S,
+                desc=f"reading {container.path}", file=sys.stderr, leave=False,
+            )  # fmt: skip
+
+    def __call__(self, position: int) -> None:
+        if position <= self.position:
             return
-        if position > state["last"]:
-            bar.update(position - state["last"])
-            state["last"] = position
-        if position >= container.size_bytes:
-            bar.close()
-            state["open"] = False
+        if self._bar is not None:
+            self._bar.update(position - self.position)
+            if position >= self.total:
+                self._bar.close()
+                self._bar = None
+        self.position = position
 
-    return update
+
+def _fill(
+    container: Container,
+    infos: dict[str, _Wanted],
+    store: dict[str, _Growing],
+    log_times: bool,
+    advance: Callable[[int], None],
+) -> None:
+    """Decode every batch of ``container`` into ``store``."""
+    from imuchar.io.decode import decode
+
+    md5_of = getattr(container, "md5", None)  # ROS 1 bags know each connection's MD5 sum
+    for batch in container.batches(list(infos), log_times=log_times):
+        w = infos[batch.topic]
+        decoded = decode(
+            batch,
+            w.topic.msgtype,
+            w.topic.encoding,
+            w.topic.definition,
+            md5=md5_of(batch.topic) if callable(md5_of) else None,
+            start_index=store[batch.topic].size,
+            source=container.path,
+        )
+        if w.topic.msgtype == VECTOR3_STAMPED:
+            assert decoded.vector is not None
+            vectors = [decoded.vector]
+        else:
+            parts = {"gyro": decoded.angular_velocity, "accel": decoded.linear_acceleration}
+            vectors = [parts[s] for s in w.sensors]  # type: ignore[misc]
+        store[batch.topic].extend(decoded.stamp_ns, decoded.log_time_ns, vectors)
+        advance(batch.position)
+
+
+#: Bytes a message keeps per sensor (three float64) and for its two stamps.
+_SENSOR_BYTES, _STAMP_BYTES = 24, 16
+
+
+def _parts(
+    container: Container, processes: int, wanted: tuple[_Wanted, ...]
+) -> tuple[Container, ...]:
+    """The parts to read at once: as many as ``processes`` allows and the copies' memory fits.
+
+    A copy holds its part's arrays, and this process a second copy of them as they arrive:
+    twice the decoded arrays of every part but the first.
+    """
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise InputError(f"processes must be a whole number, at least 1; got {processes!r}")
+    if processes == 1 or min(w.topic.count for w in wanted) < forked.MIN_SAMPLES:
+        return (container,)  # counts unknown (-1), or too few to be worth a copy
+    decoded = sum(w.topic.count * (_STAMP_BYTES + _SENSOR_BYTES * len(w.sensors)) for w in wanted)
+    n = processes
+    while n > 1 and 2 * decoded * (n - 1) / n > forked.COPY_BUDGET_BYTES:
+        n -= 1
+    return container.split(n) if n > 1 else (container,)
+
+
+def _read_part(
+    part: Container, infos: dict[str, _Wanted], time: TimeSource, log_times: bool
+) -> tuple[dict[str, _Growing], list[str]]:
+    """A part of the file on its own (in a copy): its arrays, cut to size, and its warnings."""
+    store = {name: _Growing(w.topic.count, len(w.sensors), time) for name, w in infos.items()}
+    _fill(part, infos, store, log_times, lambda position: None)
+    return {name: got.trimmed() for name, got in store.items()}, part.warnings
+
+
+def _fill_in_parts(
+    container: Container,
+    parts: tuple[Container, ...],
+    infos: dict[str, _Wanted],
+    store: dict[str, _Growing],
+    time: TimeSource,
+    log_times: bool,
+    advance: Callable[[int], None],
+) -> None:
+    """:func:`_fill`, the first part here and the others in forked copies at the same time.
+
+    The first part's bar moves for the whole file (the parts are of about equal size).  An
+    error in a later part is raised by a read of the whole file here, so that it names the
+    message by its place in the file, as a read in one piece does.
+    """
+    scale = container.size_bytes / max(1, parts[0].size_bytes)
+
+    def first() -> None:
+        _fill(parts[0], infos, store, log_times, lambda position: advance(int(position * scale)))
+
+    def later(part: Container) -> Callable[[], tuple[dict[str, _Growing], list[str]]]:
+        return lambda: _read_part(part, infos, time, log_times)
+
+    try:
+        done = forked.in_parallel([first, *(later(part) for part in parts[1:])])
+    except ImucharError:
+        for name, w in infos.items():
+            store[name] = _Growing(w.topic.count, len(w.sensors), time)
+        _fill(container, infos, store, log_times, advance)
+        return
+    for part, got in zip(parts[1:], done[1:], strict=True):
+        assert got is not None
+        arrays, warnings = got
+        part.warnings[:] = warnings
+        for name, other in arrays.items():
+            store[name].absorb(other)
 
 
 def read_container(
@@ -187,6 +314,7 @@ def read_container(
     gyro_unit: str | None = None,
     accel_unit: str | None = None,
     sensor: Sensor | None = None,
+    processes: int = 1,
 ) -> ImuLog:
     """The ImuLog of the IMU topic(s) of a container.
 
@@ -210,6 +338,12 @@ def read_container(
         m/s^2): ``"deg/s"`` or ``"g"``; the samples are converted to SI.
     sensor : {"gyro", "accel"}, optional
         Read only this sensor (half the memory of a long log).
+    processes : int
+        Read the file in up to this many parts at once, each but the first in a forked copy of
+        this process (:mod:`imuchar.forked`), where the container can be cut
+        (:meth:`~imuchar.io.messages.Container.split`: an MCAP file with its summary) and the
+        copies' arrays fit :data:`imuchar.forked.COPY_BUDGET_BYTES`.  The log is the same
+        whatever it is.
 
     Raises
     ------
@@ -220,7 +354,7 @@ def read_container(
     read = functools.partial(
         _read_container, container, topic=topic, gyro_topic=gyro_topic,
         accel_topic=accel_topic, time=time, progress=progress, gyro_unit=gyro_unit,
-        accel_unit=accel_unit, sensor=sensor,
+        accel_unit=accel_unit, sensor=sensor, processes=processes,
     )  # fmt: skip
     if time == "header" and container.skips_log_times:
         try:  # without the log times, which only a log whose header stamps are all zero needs
@@ -245,11 +379,10 @@ def _read_container(
     gyro_unit: str | None,
     accel_unit: str | None,
     sensor: Sensor | None,
+    processes: int,
     log_times: bool,
 ) -> ImuLog:
     """:func:`read_container`; ``log_times=False`` asks the container to leave them out."""
-    from imuchar.io.decode import decode
-
     path = container.path
     if time not in ("header", "log"):
         raise InputError(f"unknown time source {time!r}; use header or log")
@@ -268,32 +401,15 @@ def _read_container(
         axes = sum(3 * len(w.sensors) for w in wanted)
         check_memory(path, max(counts), axes, one_sensor=sensor is not None)
     store = {name: _Growing(w.topic.count, len(w.sensors), time) for name, w in infos.items()}
-    advance = _progress(container, progress)
-    md5_of = getattr(container, "md5", None)  # ROS 1 bags know each connection's MD5 sum
-    position = 0
+    parts = _parts(container, processes, wanted)
+    advance = _Progress(container, progress)
     watch = watch_interrupts()
     interrupted = watch.__enter__()
     try:
-        for batch in container.batches(list(infos), log_times=log_times):
-            w = infos[batch.topic]
-            decoded = decode(
-                batch,
-                w.topic.msgtype,
-                w.topic.encoding,
-                w.topic.definition,
-                md5=md5_of(batch.topic) if callable(md5_of) else None,
-                start_index=store[batch.topic].size,
-                source=path,
-            )
-            if w.topic.msgtype == VECTOR3_STAMPED:
-                assert decoded.vector is not None
-                vectors = [decoded.vector]
-            else:
-                parts = {"gyro": decoded.angular_velocity, "accel": decoded.linear_acceleration}
-                vectors = [parts[s] for s in w.sensors]  # type: ignore[misc]
-            store[batch.topic].extend(decoded.stamp_ns, decoded.log_time_ns, vectors)
-            position = batch.position
-            advance(position)
+        if len(parts) == 1:
+            _fill(container, infos, store, log_times, advance)
+        else:
+            _fill_in_parts(container, parts, infos, store, time, log_times, advance)
         if interrupted():  # a library turned Ctrl-C into an error of its own, then a warning
             raise KeyboardInterrupt
     except (KeyboardInterrupt, Exception) as exc:
@@ -304,11 +420,14 @@ def _read_container(
         done = sum(g.size for g in store.values())
         if min(counts) > 0:
             raise ReadInterrupted(path, done, sum(counts), "messages") from exc
-        raise ReadInterrupted(path, position, container.size_bytes, "bytes") from exc
+        raise ReadInterrupted(path, advance.position, container.size_bytes, "bytes") from exc
     finally:
         watch.__exit__(None, None, None)
     advance(container.size_bytes)
     warnings = list(container.warnings)
+    for part in parts:
+        if part is not container:
+            warnings += part.warnings
     series: dict[Sensor, SensorSeries] = {}
     time_source: str = time
     for name, w in infos.items():

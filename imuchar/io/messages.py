@@ -138,3 +138,12 @@ class Container(Protocol):
         :attr:`skips_log_times`.
         """
         ...
+
+    def split(self, n: int) -> tuple[Container, ...]:
+        """Up to ``n`` containers of consecutive parts of the file, to read in parallel.
+
+        Their batches, one part after the other, are the batches of the whole; each keeps its
+        own :attr:`warnings` and :attr:`size_bytes` (the bytes it covers).  ``(self,)`` where
+        the file cannot be cut (no index to cut it by, or damage).
+        """
+        ...

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import itertools
 import os
 import struct
 from collections.abc import Collection, Iterator
@@ -14,6 +16,7 @@ from imuchar.errors import LogError, LogFormatError
 from imuchar.io.files import require_file
 from imuchar.io.mcap.records import (
     _CHANNEL,
+    _CHUNK,
     _CHUNK_INDEX,
     _FOOTER,
     _MESSAGE_INDEX,
@@ -72,13 +75,48 @@ class McapContainer:
     def __init__(self, path: str | os.PathLike[str]) -> None:
         file = require_file(path)
         self.path = str(path)
-        self.size_bytes = file.stat().st_size
+        self.size_bytes = self._file_bytes = file.stat().st_size
         self.warnings: list[str] = []
         self._name = file.name
         self._summary: _Summary | None = None
         self._topics: tuple[TopicInfo, ...] | None = None
         self._schemas: dict[int, _Schema] = {}
         self._channels: dict[int, _Channel] = {}
+        self._range: tuple[int, int] | None = None  # a part of the file (see split), in bytes
+
+    def split(self, n: int) -> tuple[McapContainer, ...]:
+        """The file as up to ``n`` parts of about equal size, each a run of whole chunks.
+
+        Only a file whose summary section holds (and whose indexed chunks are where it says) is
+        split; any other gives ``(self,)``.  Each part reads its own bytes and keeps its own
+        :attr:`warnings`; their batches, one part after the other, are those of the whole.
+        """
+        summary = self._read_summary()
+        if n < 2 or self._range is not None or not (summary.ok and len(summary.chunks) >= n):
+            return (self,)
+        chunks = summary.chunks
+        with self._open() as file:
+            for ci in chunks:  # a chunk record, of the indexed length, at each indexed offset
+                file.seek(ci.offset)
+                head = file.read(9)
+                if len(head) < 9 or _RECORD.unpack(head) != (_CHUNK, ci.length - 9):
+                    return (self,)
+        edges = [len(MAGIC)]
+        span = summary.data_end - len(MAGIC)
+        for k in range(1, n):
+            goal = len(MAGIC) + span * k / n
+            at = min(chunks, key=lambda ci: abs(ci.offset - goal)).offset
+            if at > edges[-1]:
+                edges.append(at)
+        edges.append(summary.data_end)
+        parts = []
+        for start, stop in itertools.pairwise(edges):
+            part = copy.copy(self)
+            part._range = (start, stop)
+            part.size_bytes = stop - start if start > len(MAGIC) else stop
+            part.warnings = []
+            parts.append(part)
+        return tuple(parts)
 
     def topics(self) -> tuple[TopicInfo, ...]:
         """Every channel as a :class:`TopicInfo`, with counts and times where known.
@@ -162,7 +200,7 @@ class McapContainer:
         return self._summary
 
     def _parse_footer(self, file: BinaryIO) -> _Summary:
-        size = self.size_bytes
+        size = self._file_bytes
         head = file.read(len(MAGIC))
         if head != MAGIC:
             raise LogFormatError(
@@ -303,7 +341,7 @@ class McapContainer:
         walk = _FileWalk(self, summary, topics)
         file = self._open()
         try:
-            yield from walk.run(_FileView(file, self.size_bytes))
+            yield from walk.run(_FileView(file, self._file_bytes), self._range)
         except OSError as exc:
             raise LogError(f"{self.path}: cannot read ({exc}); check the file") from exc
         finally:

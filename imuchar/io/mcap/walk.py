@@ -71,7 +71,7 @@ class _FileView:
         self.base = 0
         self.data: bytes | memoryview = b""
         self._map: mmap.mmap | None = None
-        self._released = 0
+        self.released = 0
         if size > 0:
             try:
                 self._map = mmap.mmap(file.fileno(), size, access=mmap.ACCESS_READ)
@@ -87,9 +87,9 @@ class _FileView:
         if self._map is None or not hasattr(mmap, "MADV_DONTNEED"):
             return
         upto = pos - pos % mmap.PAGESIZE
-        if upto - self._released >= _BLOCK:
-            self._map.madvise(mmap.MADV_DONTNEED, self._released, upto - self._released)
-            self._released = upto
+        if upto - self.released >= _BLOCK:
+            self._map.madvise(mmap.MADV_DONTNEED, self.released, upto - self.released)
+            self.released = upto
 
     def get(self, pos: int, n: int) -> memoryview:
         """Up to ``n`` bytes at ``pos`` (fewer at the end of the file)."""
@@ -189,9 +189,11 @@ class _FileWalk:
         ids = set(index.index_offsets)
         return bool(ids) and ids <= set(self.owner._channels) and not ids & wanted
 
-    def run(self, view: _FileView) -> Iterator[_Group]:
-        end = self.summary.data_end
-        pos, data_end_seen = len(MAGIC), False
+    def run(self, view: _FileView, part: tuple[int, int] | None = None) -> Iterator[_Group]:
+        """The groups of the data section, or of the bytes ``part`` (start, stop) of it."""
+        pos, end = (len(MAGIC), self.summary.data_end) if part is None else part
+        data_end_seen = False
+        view.released = pos - pos % mmap.PAGESIZE
         while pos < end:
             head = view.get(pos, 9)
             if len(head) < 9:
@@ -224,7 +226,7 @@ class _FileWalk:
                 pos += 9 + length
                 if data_end_seen:
                     break
-        if not self.summary.footer and not self.damaged:
+        if not self.summary.footer and not self.damaged and end == self.summary.data_end:
             if data_end_seen:
                 self.warn("the file has no footer (cut short after its data); all messages read")
             else:

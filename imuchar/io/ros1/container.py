@@ -11,7 +11,7 @@ import numpy as np
 
 from imuchar.errors import LogError, LogFormatError
 from imuchar.io.files import require_file
-from imuchar.io.messages import RawBatch, TopicInfo, normalise_type
+from imuchar.io.messages import Container, RawBatch, TopicInfo, normalise_type
 from imuchar.io.ros1.chunks import _decompress, _read_chunk, _Records, _scan
 from imuchar.io.ros1.records import (
     _BAG,
@@ -119,6 +119,10 @@ class Ros1BagContainer:
         """The MD5 sum of the message definition of ``topic`` (None for an unknown topic)."""
         conns = self._summary().topic_conns.get(topic, ())
         return self._summary().connections[conns[0]].md5sum if conns else None
+
+    def split(self, n: int) -> tuple[Container, ...]:
+        """``(self,)``: not cut into parts yet (see :meth:`imuchar.io.messages.Container.split`)."""
+        return (self,)
 
     def batches(self, topics: Collection[str], *, log_times: bool = True) -> Iterator[RawBatch]:
         """Raw messages of ``topics``, in file order: one batch per chunk and topic.

@@ -23,7 +23,7 @@ from imuchar.errors import (
     LogFormatError,
     LogNotFoundError,
 )
-from imuchar.io.messages import RawBatch, TopicInfo
+from imuchar.io.messages import Container, RawBatch, TopicInfo
 from imuchar.io.ros2.layout import (
     METADATA,
     _File,
@@ -340,6 +340,10 @@ class Ros2BagContainer:
         return McapContainer(self._readable(file))
 
     # -- messages --------------------------------------------------------------------------
+    def split(self, n: int) -> tuple[Container, ...]:
+        """``(self,)``: not cut into parts yet (see :meth:`imuchar.io.messages.Container.split`)."""
+        return (self,)
+
     def batches(self, topics: Collection[str], *, log_times: bool = True) -> Iterator[RawBatch]:
         """Raw messages of ``topics``, file by file, in each file's order.
 
