@@ -12,6 +12,11 @@ sensor_msgs/Imu messages, zstd chunks) is analysed by
 
 Each runs as its own process; wall time is the best of --repeat runs, peak memory the
 largest resident set of that process (ru_maxrss from wait4).  Ratios are against imuchar.
+imuchar reads and analyses one log in forked copies of itself (one per CPU), and ru_maxrss
+is the largest of those processes, not their sum: one more run of imuchar, untimed, samples
+every 5 ms the summed resident set (shared pages counted in each process that maps them, an
+upper bound) and the summed proportional set (each shared page split between its processes,
+the memory the run really holds) of the process and its children.
 """
 
 from __future__ import annotations
@@ -55,6 +60,44 @@ def _run(cmd: list[str]) -> tuple[float, float, int]:
     if proc.returncode not in (0,):
         print(f"  note: {' '.join(cmd[:3])} exited {proc.returncode}: {err.strip()[-200:]}")
     return wall, usage.ru_maxrss / 1024.0, proc.returncode
+
+
+def _field_kb(pid: int, names: tuple[str, ...]) -> list[int]:
+    """The ``names`` lines of /proc/PID/smaps_rollup, kB (zeros once the process is gone)."""
+    values = dict.fromkeys(names, 0)
+    try:
+        with open(f"/proc/{pid}/smaps_rollup") as file:
+            for line in file:
+                key, _, rest = line.partition(":")
+                if key in values:
+                    values[key] = int(rest.split()[0])
+    except (FileNotFoundError, ProcessLookupError, PermissionError):
+        pass
+    return [values[n] for n in names]
+
+
+def _children(pid: int) -> list[int]:
+    try:
+        with open(f"/proc/{pid}/task/{pid}/children") as file:
+            return [int(p) for p in file.read().split()]
+    except FileNotFoundError:
+        return []
+
+
+def _tree_memory(cmd: list[str]) -> tuple[float, float] | None:
+    """Peak summed RSS and PSS (MB) of ``cmd``'s process and its children, or None off Linux."""
+    if not Path("/proc/self/smaps_rollup").exists():
+        return None
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    peak_rss = peak_pss = 0
+    while proc.poll() is None:
+        rss = pss = 0
+        for pid in [proc.pid, *_children(proc.pid)]:
+            r, p = _field_kb(pid, ("Rss", "Pss"))
+            rss, pss = rss + r, pss + p
+        peak_rss, peak_pss = max(peak_rss, rss), max(peak_pss, pss)
+        time.sleep(0.005)
+    return peak_rss / 1024.0, peak_pss / 1024.0
 
 
 def _best(runs: list[tuple[float, float, int]]) -> tuple[float, float, int]:
@@ -122,6 +165,7 @@ def main() -> None:
     if not args.skip_per_message:
         cmd = [sys.executable, "-c", PER_MESSAGE, str(log)]
         rows.append(("rosbags per-message read only", *_best([_run(cmd)])))
+    tree = _tree_memory(imuchar)
     n = json.loads((out / "a.json").read_text())["source"]["samples"]
     base = rows[0][1]
     print(f"{log.name}: {n:,} sensor_msgs/Imu messages, {size_mb:.0f} MB")
@@ -130,6 +174,9 @@ def main() -> None:
         print(f"{name:<44}{wall:8.2f}{wall / base:11.2f}x{peak:9.0f}{code:6d}")
     decoded_mb = n * 6 * 8 / 1e6
     print(f"decoded arrays (6 x float64 + stamps): {decoded_mb + n * 8 / 1e6:.0f} MB")
+    if tree is not None:
+        print(f"imuchar with its forked copies, sampled every 5 ms: peak summed RSS "
+              f"{tree[0]:.0f} MB, summed PSS {tree[1]:.0f} MB")  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -64,6 +64,25 @@ def test_parts_give_the_log_of_one_read(tmp_path: Path, processes: int) -> None:
     _assert_same(read_log(path, processes=1), read_log(path, processes=processes))
 
 
+@pytest.mark.parametrize("compression", ["none", "lz4"])
+def test_a_ros1_bag_in_parts_is_the_bag_read_in_one_piece(tmp_path: Path, compression: str) -> None:
+    from imuchar.io.ros1 import Ros1BagContainer
+
+    log = _log()
+    assert log.gyro is not None
+    t = log.gyro.time_s.copy()
+    t[9000] = t[8999]  # a duplicate in the later part
+    path = write_log(_retimed(log, t), tmp_path / "log.bag", compression=compression,
+                     chunk_bytes=1 << 15)  # fmt: skip
+    whole = Ros1BagContainer(path)
+    parts = whole.split(3)
+    assert len(parts) == 3
+    counts = [sum(len(b) for b in p.batches(["/imu/data"])) for p in parts]
+    assert sum(counts) == 12_000 and max(counts) < 4_500  # about a third each
+    for processes in (2, 3):
+        _assert_same(read_log(path, processes=1), read_log(path, processes=processes))
+
+
 def test_split_cuts_at_chunks_and_the_parts_hold_every_message(tmp_path: Path) -> None:
     path = write_log(_log(), tmp_path / "log.mcap", chunk_size=1 << 14)
     whole = McapContainer(path)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+import itertools
 import os
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass, replace
@@ -60,7 +62,7 @@ class Ros1BagContainer:
     format : str
         ``"ros1"``.
     size_bytes : int
-        Size of the file.
+        Size of the file (of the bytes it covers, for a part from :meth:`split`).
     warnings : list of str
         One line per damage met (a missing or damaged index, a damaged or cut chunk), with the
         messages or the time span lost.  Filled by :meth:`topics` and :meth:`batches`.
@@ -89,7 +91,7 @@ class Ros1BagContainer:
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = str(path)
         self.warnings: list[str] = []
-        self.size_bytes = require_file(path).stat().st_size
+        self.size_bytes = self._file_bytes = require_file(path).stat().st_size
         with self._open() as file:
             head = file.read(len(MAGIC))
         if head != MAGIC:
@@ -104,6 +106,7 @@ class Ros1BagContainer:
                 " give a .bag file of format 2.0"
             )
         self._cache: _Summary | None = None
+        self._part: tuple[int, int] | None = None  # a run of the indexed chunks (see split)
 
     def topics(self) -> tuple[TopicInfo, ...]:
         """Every topic, with counts and first / last log times (ns) from the index.
@@ -121,8 +124,27 @@ class Ros1BagContainer:
         return self._summary().connections[conns[0]].md5sum if conns else None
 
     def split(self, n: int) -> tuple[Container, ...]:
-        """``(self,)``: not cut into parts yet (see :meth:`imuchar.io.messages.Container.split`)."""
-        return (self,)
+        """The bag as up to ``n`` parts with about equal numbers of messages, each a run of the
+        chunks its index lists (:meth:`imuchar.io.messages.Container.split`).
+
+        Only a bag whose index was read without damage is split; any other gives ``(self,)``.
+        """
+        summary = self._summary()
+        infos = summary.infos
+        if n < 2 or self._part is not None or infos is None or self.warnings or len(infos) < n:
+            return (self,)
+        weights = np.cumsum([sum(info.counts.values()) for info in infos])
+        goals = weights[-1] * np.arange(1, n) / n
+        edges = sorted({0, *np.searchsorted(weights, goals, side="right").tolist(), len(infos)})
+        parts = []
+        for a, b in itertools.pairwise(edges):
+            part = copy.copy(self)
+            part._part = (a, b)
+            part.warnings = []
+            start = infos[a].pos if a else 0
+            part.size_bytes = (infos[b].pos if b < len(infos) else self._file_bytes) - start
+            parts.append(part)
+        return tuple(parts) if len(parts) > 1 else (self,)
 
     def batches(self, topics: Collection[str], *, log_times: bool = True) -> Iterator[RawBatch]:
         """Raw messages of ``topics``, in file order: one batch per chunk and topic.
@@ -151,7 +173,10 @@ class Ros1BagContainer:
                     yield from _split(records, buffer, wanted, position)
         except OSError as exc:
             raise LogError(f"{self.path}: cannot read ({exc.strerror or exc}); check it") from exc
-        expected = sum(i.count for i in summary.topics if i.topic in set(wanted.values()))
+        if self._part is None:
+            expected = sum(i.count for i in summary.topics if i.topic in set(wanted.values()))
+        else:
+            expected = sum(info.counts.get(c, 0) for info in self._infos(summary) for c in wanted)
         if read == 0 and expected > 0:
             said = self.warnings[-1].removeprefix(f"{self.path}: ") if self.warnings else ""
             raise LogError(
@@ -183,7 +208,7 @@ class Ros1BagContainer:
         return self._cache
 
     def _load(self, file: BinaryIO) -> _Summary:
-        size, announced, index_pos, conn_count, cut_short = self.size_bytes, 0, 0, 0, False
+        size, announced, index_pos, conn_count, cut_short = self._file_bytes, 0, 0, 0, False
         try:
             rec = _file_record(file, size, len(MAGIC))
             h, f = rec.header, rec.fields
@@ -230,8 +255,8 @@ class Ros1BagContainer:
                     try:
                         edges[info.pos] = _chunk(
                             file,
-                            self.size_bytes,
-                            _file_record(file, self.size_bytes, info.pos),
+                            self._file_bytes,
+                            _file_record(file, self._file_bytes, info.pos),
                             len(info.counts),
                             with_data=False,
                         )
@@ -251,7 +276,7 @@ class Ros1BagContainer:
         conns: dict[int, _Connection] = {}
         stats: dict[int, list[int]] = {}
         for decompress_all in (False, True):
-            for item in _walk(file, self.size_bytes, conns):
+            for item in _walk(file, self._file_bytes, conns):
                 if isinstance(item, _Skip):
                     continue
                 if item.index and not decompress_all and all(c in conns for c in item.index):
@@ -327,17 +352,22 @@ class Ros1BagContainer:
         origin = min((s[1] for s in stats.values()), default=None)
         return _Summary(conns, infos, 0, False, tuple(topics), topic_conns, origin)
 
+    def _infos(self, summary: _Summary) -> list[_ChunkInfo]:
+        """The chunk infos of the index, or of this part of it."""
+        infos = summary.infos or []
+        return infos if self._part is None else infos[self._part[0] : self._part[1]]
+
     def _indexed_chunks(
         self, file: BinaryIO, summary: _Summary, wanted: dict[int, str]
     ) -> Iterator[tuple[_Records, _Bytes, int]]:
-        """The wanted records of every chunk the index lists that holds some."""
-        for info in summary.infos or ():
+        """The wanted records of every chunk the index lists (of this part) that holds some."""
+        for info in self._infos(summary):
             ids = [c for c in wanted if info.counts.get(c)]
             if not ids:
                 continue
             expected = sum(info.counts[c] for c in ids)
             try:
-                chunk = _chunk_at(file, self.size_bytes, info)
+                chunk = _chunk_at(file, self._file_bytes, info)
                 got = _read_chunk(chunk, ids)
             except _Damage as exc:
                 span = self._span(summary, info.start_ns, info.end_ns)
@@ -360,8 +390,8 @@ class Ros1BagContainer:
         ids, seen, read, read_bytes, inflated, tail_lost = list(wanted), 0, 0, 0, 0, False
         last: int | None = None
         pending: list[_Skip] = []
-        for item in _walk(file, self.size_bytes, dict(summary.connections)):
-            tail_lost = item.end >= self.size_bytes and (
+        for item in _walk(file, self._file_bytes, dict(summary.connections)):
+            tail_lost = item.end >= self._file_bytes and (
                 isinstance(item, _Skip) or item.problem is not None
             )
             if isinstance(item, _Chunk):
@@ -433,7 +463,7 @@ class Ros1BagContainer:
         """Warn about bytes of the file skipped by the sequential parse."""
         after = None if records is None else int(records.time_ns.min())
         for skip in skips:
-            if skip.end >= self.size_bytes:
+            if skip.end >= self._file_bytes:
                 self._warn(
                     f"{self.path}: the file ends inside a record at byte {skip.start} "
                     f"({skip.reason}); what followed it is lost"
