@@ -7,7 +7,10 @@ Run:  python bench/bench_readers.py [--minutes 60] [--rate 200] [--repeat 3] [--
 One synthetic still log per format (made by `imuchar simulate`; an hour at 200 Hz is 720,000
 sensor_msgs/Imu messages) is read by
 
-- imuchar: `imuchar.read_log(path)` (decode, sort, time checks: the whole read);
+- imuchar: `imuchar.read_log(path)` (decode, sort, time checks: the whole read), in one
+  process (the library's default) and, as `imuchar x2`, with `processes=2` (MCAP and ROS 1
+  bags are then read in two parts at once, one in a forked copy: what `imuchar allan` does on
+  a machine with two CPUs; the peak is then that of the larger process, not their sum);
 - rosbags: AnyReader + deserialize, message by message, gathering the six arrays;
 - mcap: `make_reader(...).iter_decoded_messages()` with mcap-ros2-support's (CDR) decoder,
   for the MCAP files (pip install mcap-ros2-support).
@@ -43,7 +46,7 @@ import sys, time
 import imuchar.io, imuchar.io.bags, imuchar.io.decode
 import imuchar.io.mcap, imuchar.io.ros1, imuchar.io.ros2
 t = time.perf_counter()
-log = imuchar.io.read_log(sys.argv[1])
+log = imuchar.io.read_log(sys.argv[1], processes=int(sys.argv[2]))
 print(time.perf_counter() - t, log.gyro.data.shape[0])
 """
 
@@ -84,10 +87,10 @@ print(time.perf_counter() - t, n)
 """
 
 
-def _run(script: str, path: Path) -> tuple[float, int, float] | None:
+def _run(script: str, path: Path, *extra: str) -> tuple[float, int, float] | None:
     """(read seconds, messages, peak resident MB) of one read in a fresh process."""
     proc = subprocess.Popen(
-        [sys.executable, "-c", script, str(path)],
+        [sys.executable, "-c", script, str(path), *extra],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     _, status, usage = os.wait4(proc.pid, 0)
@@ -130,11 +133,18 @@ def main() -> None:
             path = _make(folder, name, args.minutes, args.rate)
             size = sum(p.stat().st_size for p in path.rglob("*")) if path.is_dir() else \
                 path.stat().st_size  # fmt: skip
-            runs = [r for r in (_run(IMUCHAR, path) for _ in range(args.repeat)) if r]
+            runs, twos = [], []
+            for _ in range(args.repeat):  # alternately, so that both meet the same machine
+                runs.append(_run(IMUCHAR, path, "1"))
+                if not name.startswith("ros2"):  # a sqlite3 bag is read in one piece
+                    twos.append(_run(IMUCHAR, path, "2"))
+            runs = [r for r in runs if r]
             if not runs:
                 continue
             best = min(runs)
             rows = [("imuchar", best)]
+            if any(twos):
+                rows.append(("imuchar x2", min(r for r in twos if r)))
             if not args.no_peers:
                 peer = _run(ROSBAGS, path)
                 if peer:

@@ -15,6 +15,10 @@ multi-threaded process (3.12 and later; it counts the OpenBLAS threads) is silen
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
+import itertools
+import mmap
 import os
 import pickle
 import signal
@@ -23,6 +27,7 @@ import sys
 import threading
 import warnings
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import Any, NoReturn, TypeVar
 
 __all__ = ["COPY_BUDGET_BYTES", "MIN_SAMPLES", "can_fork", "in_parallel"]
@@ -41,6 +46,7 @@ T = TypeVar("T")
 _LENGTH = struct.Struct("<q")
 _FAILED = -1  # the copy's one word when its piece failed: this process redoes the piece
 _LOST = object()  # what :func:`_receive` gives for a copy that failed
+_PIPE_BYTES = 1 << 20  # the pipe's buffer (Linux's most for a user: /proc/sys/fs/pipe-max-size)
 
 
 def can_fork() -> bool:
@@ -78,7 +84,7 @@ def in_parallel(parts: Sequence[Callable[[], T]], *, fork: bool = True) -> list[
     """
     if len(parts) < 2 or not (fork and can_fork()):
         return [part() for part in parts]
-    copies: list[tuple[int, int] | None] = []  # (pid, read end of its pipe) of each copy
+    copies: list[_Copy | None] = []
     try:
         for part in parts[1:]:
             copies.append(_start(part))
@@ -87,39 +93,59 @@ def in_parallel(parts: Sequence[Callable[[], T]], *, fork: bool = True) -> list[
             if copy is None:
                 results.append(_LOST)
                 continue
-            pid, read_fd = copy
-            results.append(_receive(read_fd))
-            os.close(read_fd)
-            _reap(pid)
+            results.append(_receive(copy))
+            copy.close()
+            _reap(copy.pid)
             copies[i] = None
     finally:
         for copy in copies:  # on an error or Ctrl-C here: the copies still running
             if copy is not None:
-                os.close(copy[1])
-                _stop(copy[0])
+                copy.close()
+                _stop(copy.pid)
     return [part() if got is _LOST else got for part, got in zip(parts, results, strict=True)]
 
 
-def _start(part: Callable[[], Any]) -> tuple[int, int] | None:
-    """Fork a copy that runs ``part``: its pid and the read end of its pipe (None: no fork)."""
+@dataclass
+class _Copy:
+    """A forked copy: its pid, the read end of its pipe, and the memory file of its arrays."""
+
+    pid: int
+    pipe: int
+    memory: int | None
+
+    def close(self) -> None:
+        os.close(self.pipe)
+        if self.memory is not None:
+            os.close(self.memory)
+
+
+def _start(part: Callable[[], Any]) -> _Copy | None:
+    """Fork a copy that runs ``part`` (None: no fork was possible)."""
     read_fd, write_fd = os.pipe()
+    with contextlib.suppress(AttributeError, OSError):  # Linux: fewer trips for large results
+        fcntl.fcntl(write_fd, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
+    memory = None
+    with contextlib.suppress(AttributeError, OSError):
+        memory = os.memfd_create("imuchar-result")  # the arrays' way back, without the pipe
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)  # OpenBLAS: see above
             pid = os.fork()
     except OSError:  # no memory or no process left for a copy: the piece is done here
-        os.close(read_fd)
-        os.close(write_fd)
+        for fd in (read_fd, write_fd, memory):
+            if fd is not None:
+                os.close(fd)
         return None
     if pid == 0:  # the copy: never returns into the caller's frames
         os.close(read_fd)
-        _child(part, write_fd)
+        _child(part, write_fd, memory)
     os.close(write_fd)
-    return pid, read_fd
+    return _Copy(pid, read_fd, memory)
 
 
-def _child(work: Callable[[], Any], fd: int) -> NoReturn:
-    """Run ``work`` and send its result up the pipe; end the process without cleaning up."""
+def _child(work: Callable[[], Any], fd: int, memory: int | None) -> NoReturn:
+    """Run ``work`` and send its result up the pipe, its arrays through ``memory`` (a memory
+    file) where there is one; end the process without cleaning up."""
     status = 1
     try:
         signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C: the parent reports it
@@ -127,13 +153,22 @@ def _child(work: Callable[[], Any], fd: int) -> NoReturn:
             buffers: list[pickle.PickleBuffer] = []
             head = pickle.dumps(work(), protocol=5, buffer_callback=buffers.append)
             views = [b.raw() for b in buffers]
+            sizes = [v.nbytes for v in views]
+            mapped = memory is not None and sum(sizes) > 0
+            if mapped:
+                assert memory is not None
+                os.ftruncate(memory, sum(sizes))
+                with mmap.mmap(memory, sum(sizes)) as out:
+                    for view, at in zip(views, itertools.accumulate([0, *sizes]), strict=False):
+                        out[at : at + view.nbytes] = view
         except BaseException:
             _write_all(fd, _LENGTH.pack(_FAILED))
         else:
-            _write_all(fd, _LENGTH.pack(len(views)) + _LENGTH.pack(len(head)) + head)
-            for view in views:
-                _write_all(fd, _LENGTH.pack(view.nbytes))
-                _write_all(fd, view)
+            words = [len(views), int(mapped), *sizes, len(head)]
+            _write_all(fd, b"".join(_LENGTH.pack(w) for w in words) + head)
+            if not mapped:
+                for view in views:
+                    _write_all(fd, view)
             status = 0
     finally:
         os._exit(status)
@@ -162,22 +197,33 @@ def _read_length(fd: int) -> int | None:
     return None if raw is None else int(_LENGTH.unpack(raw)[0])
 
 
-def _receive(fd: int) -> Any:
+def _receive(copy: _Copy) -> Any:
     """The copy's result, or :data:`_LOST` if it failed or ended before sending it all."""
+    fd = copy.pipe
     count = _read_length(fd)
     if count is None or count == _FAILED:
         return _LOST
-    size = _read_length(fd)
-    head = None if size is None else _read_exactly(fd, size)
+    words = [_read_length(fd) for _ in range(count + 2)]
+    if any(w is None for w in words):
+        return _LOST
+    mapped, *sizes, size = (int(w or 0) for w in words)
+    head = _read_exactly(fd, size)
     if head is None:
         return _LOST
-    buffers = []
-    for _ in range(count):
-        size = _read_length(fd)
-        buffer = None if size is None else _read_exactly(fd, size)
-        if buffer is None:
+    buffers: list[Any] = []
+    if mapped and copy.memory is not None:
+        try:
+            whole = memoryview(mmap.mmap(copy.memory, sum(sizes)))
+        except (OSError, ValueError):
             return _LOST
-        buffers.append(buffer)
+        for at, n in zip(itertools.accumulate([0, *sizes]), sizes, strict=False):
+            buffers.append(whole[at : at + n])
+    else:
+        for n in sizes:
+            buffer = _read_exactly(fd, n)
+            if buffer is None:
+                return _LOST
+            buffers.append(buffer)
     try:
         return pickle.loads(head, buffers=buffers)
     except Exception:

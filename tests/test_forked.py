@@ -22,7 +22,24 @@ def _in_copy() -> bool:
     return os.getpid() != PARENT
 
 
-def test_each_piece_but_the_first_runs_in_a_copy_and_its_arrays_come_back() -> None:
+@pytest.mark.parametrize("memory_file", [True, False], ids=["memfd", "pipe"])
+def test_each_piece_but_the_first_runs_in_a_copy_and_its_arrays_come_back(
+    monkeypatch: pytest.MonkeyPatch, memory_file: bool
+) -> None:
+    if not memory_file:  # as where os.memfd_create is missing: the arrays come up the pipe
+
+        def missing(name: str) -> int:
+            raise OSError("no memfd here")
+
+        monkeypatch.setattr(os, "memfd_create", missing)
+    reads: list[int] = []
+    real_read = forked._read_exactly
+
+    def read_exactly(fd: int, n: int) -> bytearray | None:
+        reads.append(n)
+        return real_read(fd, n)
+
+    monkeypatch.setattr(forked, "_read_exactly", read_exactly)
     rng = np.random.default_rng(3)
     big = rng.standard_normal((300_000, 3))  # 7 MB: more than a pipe holds
     ints = rng.integers(-(2**62), 2**62, 1000)
@@ -43,6 +60,7 @@ def test_each_piece_but_the_first_runs_in_a_copy_and_its_arrays_come_back() -> N
     assert got[2][1] not in (PARENT, pid)
     np.testing.assert_array_equal(got[2][2][0], big[:10])
     np.testing.assert_array_equal(got[2][3]["k"], ints)
+    assert (max(reads) >= big.nbytes) is not memory_file  # the arrays came the way asked
 
 
 def test_a_piece_that_fails_in_its_copy_is_redone_here() -> None:
