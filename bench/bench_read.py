@@ -1,6 +1,7 @@
 """End to end on an MCAP log: `imuchar allan` against `dedrunk noise` and rosbags' per-message path.
 
 Run:  python bench/bench_read.py [--minutes 60] [--rate 200] [--repeat 3] [--keep DIR] [--log LOG]
+      [--skip-per-message] [--jobs N]
 
 One synthetic still log (made by `imuchar simulate`, 200 Hz for an hour by default: 720,000
 sensor_msgs/Imu messages, zstd chunks) is analysed by
@@ -127,6 +128,7 @@ def main() -> None:
     parser.add_argument("--keep", type=Path, help="Folder to keep (and reuse) the log in.")
     parser.add_argument("--log", type=Path, help="Analyse this MCAP instead of making one.")
     parser.add_argument("--skip-per-message", action="store_true")
+    parser.add_argument("--jobs", type=int, help="imuchar allan --jobs (default: every CPU)")
     args = parser.parse_args()
 
     folder = args.keep or Path(tempfile.mkdtemp(prefix="imuchar-bench-"))
@@ -146,6 +148,8 @@ def main() -> None:
     out.mkdir(exist_ok=True)
     rows = []
     imuchar = [sys.executable, "-m", "imuchar", "allan", str(log), "--json", str(out / "a.json")]
+    if args.jobs:
+        imuchar += ["--jobs", str(args.jobs)]
     dedrunk = _executable("dedrunk")
     peer = [dedrunk, "noise", str(log), "-O", str(out / "dd.yaml"), "--csv",
             str(out / "dd.csv"), "-y"] if dedrunk else None  # fmt: skip

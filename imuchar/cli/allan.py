@@ -7,7 +7,13 @@ from typing import Any
 import click
 
 from imuchar.allan.names import ESTIMATORS
-from imuchar.cli.options import PLOT_FORMATS, check_output, check_outputs, write_outputs
+from imuchar.cli.options import (
+    PLOT_FORMATS,
+    check_output,
+    check_outputs,
+    cpus,
+    write_outputs,
+)
 from imuchar.cli.reader_options import reader_kwargs, reader_options
 from imuchar.errors import InputError, RecordTooShortError
 
@@ -150,7 +156,7 @@ def allan(
     for path in (json_path, csv_path, kalibr_path):
         check_output(path)
     check_output(plot_path, PLOT_FORMATS)
-    processes = jobs or _cpus()
+    processes = jobs or cpus()
     data = read_log(log, processes=processes, **reader_kwargs(reader))
 
     from imuchar.analysis import analyse_log
@@ -201,15 +207,6 @@ def allan(
     write_outputs(texts, plot_path, figure)
 
 
-def _cpus() -> int:
-    """The CPUs this process may run on."""
-    import os
-
-    if hasattr(os, "sched_getaffinity"):
-        return max(1, len(os.sched_getaffinity(0)))
-    return os.cpu_count() or 1
-
-
 def _many(
     paths: list[str],
     options: dict[str, Any],
@@ -250,7 +247,7 @@ def _many(
     if plot_path and out_dir:
         plot_format = plot_path.rsplit(".", 1)[-1].lower()
     comparison = analyse_logs(
-        paths, jobs=jobs or 1, processes=_cpus() if jobs in (None, 1) else 1, reader=kwargs,
+        paths, jobs=jobs or 1, processes=cpus() if jobs in (None, 1) else 1, reader=kwargs,
         analysis=options, out_dir=out_dir, plot_format=plot_format, on_done=report,
     )  # fmt: skip
     click.echo(comparison_table(comparison), nl=False)

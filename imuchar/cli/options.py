@@ -192,3 +192,12 @@ class DurationType(_FloatParamType):
 
 DURATION = DurationType()
 """Use as ``type=DURATION``: ``--duration 20m`` arrives as ``1200.0``."""
+
+
+def cpus() -> int:
+    """The CPUs this process may run on: how many parts one log is read and analysed in."""
+    import os
+
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1

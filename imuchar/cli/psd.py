@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from imuchar.cli.options import PLOT_FORMATS, check_output, write_outputs
+from imuchar.cli.options import PLOT_FORMATS, check_output, cpus, write_outputs
 from imuchar.cli.reader_options import reader_kwargs, reader_options
 
 if TYPE_CHECKING:
@@ -46,7 +46,7 @@ def spectra_of(
     from imuchar.io import read_log
     from imuchar.psd import log_spectra
 
-    data = read_log(log, **reader_kwargs(reader))
+    data = read_log(log, processes=cpus(), **reader_kwargs(reader))
     return log_spectra(data, segment_length=segment_length, flatness=flatness, allan=allan)
 
 

@@ -64,7 +64,10 @@ def _size(path: Path) -> int:
 
 
 def describe_log(
-    path: str | os.PathLike[str], *, time: Literal["header", "log"] | None = None
+    path: str | os.PathLike[str],
+    *,
+    time: Literal["header", "log"] | None = None,
+    processes: int = 1,
 ) -> LogInfo:
     """Topics, counts, rates and timing problems of a log, for ``imuchar info``.
 
@@ -74,6 +77,9 @@ def describe_log(
         Any log :func:`imuchar.read_log` reads.
     time : {"header", "log"}, optional
         For message logs: which stamps to check (default header.stamp).
+    processes : int
+        For message logs: read each IMU topic in up to this many parts at once (see
+        :func:`imuchar.io.bags.read_container`).
 
     Raises
     ------
@@ -111,9 +117,11 @@ def describe_log(
         source: Literal["header", "log"] = time or "header"
         try:
             if info.msgtype == IMU:
-                log = read_container(container, topic=info.topic, time=source)
+                log = read_container(container, topic=info.topic, time=source, processes=processes)
             else:
-                log = read_container(container, gyro_topic=info.topic, time=source)
+                log = read_container(
+                    container, gyro_topic=info.topic, time=source, processes=processes
+                )
         except ImucharError as exc:
             reports_list.append(TopicReport(info, problem=str(exc)))
             continue

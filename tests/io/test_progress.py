@@ -72,3 +72,35 @@ def test_a_short_read_shows_no_bar_within_the_delay(
     monkeypatch.setattr(bags.sys, "stderr", term)
     read_log(log_path, progress=True)
     assert "reading" not in term.getvalue()
+
+
+def test_a_bar_of_a_read_in_parts_moves_for_the_whole_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The first part's bar stands for the file: it passes half way before the read ends."""
+    import tqdm
+
+    from imuchar import forked
+
+    if not forked.can_fork():
+        pytest.skip("forks only on Linux")
+    log = simulate(100.0, 120.0, gyro=NoiseModel(random_walk=1e-3),
+                   accel=NoiseModel(random_walk=1e-3), seed=2)  # fmt: skip
+    path = write_log(log, tmp_path / "log.mcap", chunk_size=1 << 14)
+    size = path.stat().st_size
+    shown: list[float] = []
+
+    class Spy(tqdm.tqdm):  # type: ignore[type-arg]
+        def update(self, n: float | None = 1) -> bool | None:
+            out = super().update(n)
+            shown.append(self.n)
+            return out
+
+    monkeypatch.setattr(tqdm, "tqdm", Spy)
+    monkeypatch.setattr(forked, "MIN_SAMPLES", 0)
+    term = _Terminal()
+    monkeypatch.setattr(bags.sys, "stderr", term)
+    monkeypatch.setattr(bags, "PROGRESS_DELAY_S", 0.0)
+    read_log(path, progress=True, processes=2)
+    assert shown[-1] == size
+    assert max(n for n in shown[:-1]) > 0.7 * size  # the first half, scaled to the whole
