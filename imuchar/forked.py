@@ -26,7 +26,7 @@ import struct
 import sys
 import threading
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, NoReturn, TypeVar
 
@@ -47,6 +47,9 @@ _LENGTH = struct.Struct("<q")
 _FAILED = -1  # the copy's one word when its piece failed: this process redoes the piece
 _LOST = object()  # what :func:`_receive` gives for a copy that failed
 _PIPE_BYTES = 1 << 20  # the pipe's buffer (Linux's most for a user: /proc/sys/fs/pipe-max-size)
+#: Results with this many bytes of arrays or more come back through a memory file: its
+#: mapping lives as long as the arrays do (a file descriptor each), so small ones take the pipe.
+_MAP_BYTES = 1 << 20
 
 
 def can_fork() -> bool:
@@ -87,21 +90,23 @@ def in_parallel(parts: Sequence[Callable[[], T]], *, fork: bool = True) -> list[
     copies: list[_Copy | None] = []
     try:
         for part in parts[1:]:
-            copies.append(_start(part))
+            with _no_interrupts():  # a Ctrl-C here would leave a copy untracked
+                copies.append(_start(part, [c.pipe for c in copies if c is not None]))
         results: list[Any] = [parts[0]()]
         for i, copy in enumerate(copies):
-            if copy is None:
-                results.append(_LOST)
-                continue
-            results.append(_receive(copy))
-            copy.close()
-            _reap(copy.pid)
-            copies[i] = None
-    finally:
-        for copy in copies:  # on an error or Ctrl-C here: the copies still running
+            got = _LOST if copy is None else _receive(copy)
             if copy is not None:
-                copy.close()
-                _stop(copy.pid)
+                with _no_interrupts():  # closed and reaped once, whatever arrives
+                    copies[i] = None
+                    copy.close()
+                    _reap(copy.pid)
+            results.append(got)
+    finally:
+        with _no_interrupts():  # on an error or Ctrl-C above: the copies still running
+            for copy in copies:
+                if copy is not None:
+                    copy.close()
+                    _stop(copy.pid)
     return [part() if got is _LOST else got for part, got in zip(parts, results, strict=True)]
 
 
@@ -114,30 +119,49 @@ class _Copy:
     memory: int | None
 
     def close(self) -> None:
-        os.close(self.pipe)
-        if self.memory is not None:
-            os.close(self.memory)
+        """Close its file descriptors (once: a second call does nothing)."""
+        for fd in (self.pipe, self.memory):
+            if fd is not None and fd >= 0:
+                os.close(fd)
+        self.pipe, self.memory = -1, None
 
 
-def _start(part: Callable[[], Any]) -> _Copy | None:
-    """Fork a copy that runs ``part`` (None: no fork was possible)."""
-    read_fd, write_fd = os.pipe()
-    with contextlib.suppress(AttributeError, OSError):  # Linux: fewer trips for large results
-        fcntl.fcntl(write_fd, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
-    memory = None
-    with contextlib.suppress(AttributeError, OSError):
-        memory = os.memfd_create("imuchar-result")  # the arrays' way back, without the pipe
+@contextlib.contextmanager
+def _no_interrupts() -> Iterator[None]:
+    """Hold Ctrl-C (SIGINT) back until the block is done; it is raised right after."""
+    held = {signal.SIGINT}
+    signal.pthread_sigmask(signal.SIG_BLOCK, held)
     try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+
+
+def _start(part: Callable[[], Any], others: list[int]) -> _Copy | None:
+    """Fork a copy that runs ``part``; ``others`` are the pipes of the earlier copies, which
+    the new one closes (so that a copy whose parent died finds its pipe closed).  None: no
+    copy could be made (no file descriptor, memory or process left): the piece is done here.
+    """
+    made: list[int] = []
+    try:
+        read_fd, write_fd = os.pipe()
+        made += [read_fd, write_fd]
+        with contextlib.suppress(AttributeError, OSError):  # fewer trips for large results
+            fcntl.fcntl(write_fd, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
+        memory = None
+        with contextlib.suppress(AttributeError, OSError):
+            memory = os.memfd_create("imuchar-result")  # the arrays' way back (Linux)
+            made.append(memory)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)  # OpenBLAS: see above
             pid = os.fork()
-    except OSError:  # no memory or no process left for a copy: the piece is done here
-        for fd in (read_fd, write_fd, memory):
-            if fd is not None:
-                os.close(fd)
+    except OSError:
+        for fd in made:
+            os.close(fd)
         return None
     if pid == 0:  # the copy: never returns into the caller's frames
-        os.close(read_fd)
+        for fd in [read_fd, *others]:
+            os.close(fd)
         _child(part, write_fd, memory)
     os.close(write_fd)
     return _Copy(pid, read_fd, memory)
@@ -149,12 +173,13 @@ def _child(work: Callable[[], Any], fd: int, memory: int | None) -> NoReturn:
     status = 1
     try:
         signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C: the parent reports it
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # held by _no_interrupts
         try:
             buffers: list[pickle.PickleBuffer] = []
             head = pickle.dumps(work(), protocol=5, buffer_callback=buffers.append)
             views = [b.raw() for b in buffers]
             sizes = [v.nbytes for v in views]
-            mapped = memory is not None and sum(sizes) > 0
+            mapped = memory is not None and sum(sizes) >= _MAP_BYTES
             if mapped:
                 assert memory is not None
                 os.ftruncate(memory, sum(sizes))

@@ -123,6 +123,15 @@ def test_channels_in_forked_copies_give_what_one_process_gives(
     work = [("g", log.gyro, 0)] * 6
     assert [len(p) for p in _pieces(work, 4)] == [1, 2, 1, 2]
     assert [len(p) for p in _pieces(work, 9)] == [1] * 6
+    used: list[object] = []
+    real = forked._receive
+
+    def receive(copy: object) -> object:
+        got = real(copy)  # type: ignore[arg-type]
+        used.append(got)
+        return got
+
+    monkeypatch.setattr(forked, "_receive", receive)
     for processes in (2, 4):
         many = analyse_log(log, processes=processes)
         assert [c.name for c in many.channels] == [c.name for c in one.channels]
@@ -130,6 +139,7 @@ def test_channels_in_forked_copies_give_what_one_process_gives(
             assert a.curve.deviation.tobytes() == b.curve.deviation.tobytes()
             assert a.curve.upper.tobytes() == b.curve.upper.tobytes()
         assert to_json_text(one) == to_json_text(many)  # every number it reports
+    assert len(used) == 1 + 3 and forked._LOST not in used  # the copies' channels were used
     # 32 bytes a sample in each copy: 120,000 samples fit 3.84 MB for one copy, not for two
     monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 32 * 120_000)
     assert len(_pieces(work, 4)) == 2

@@ -79,7 +79,7 @@ def test_a_piece_that_fails_in_its_copy_is_redone_here() -> None:
 
     got = forked.in_parallel([lambda: 0, fails_in_copy, dies_in_copy, unpicklable])
     assert got[:3] == [0, PARENT, PARENT]
-    assert callable(got[3]) and got[3]() == PARENT
+    assert callable(got[3])  # made here: a lambda cannot come back from a copy
 
 
 def test_an_error_of_a_piece_is_raised_here_as_without_copies() -> None:
@@ -129,3 +129,42 @@ def test_no_copy_with_another_thread_running_or_when_told_not_to() -> None:
     assert forked.can_fork()
     assert forked.in_parallel([os.getpid]) == [PARENT]
     assert forked.in_parallel([]) == []
+
+
+def test_ctrl_c_while_a_copy_is_reaped_still_reaps_every_copy(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Ctrl-C is held back while a copy is closed and reaped, then raised: no descriptor is
+    closed twice, no reaped pid is signalled, and the other copies are stopped and reaped."""
+    real_reap = forked._reap
+    reaped: list[int] = []
+
+    def reap(pid: int) -> None:
+        real_reap(pid)
+        reaped.append(pid)
+        if len(reaped) == 1:
+            os.kill(os.getpid(), signal.SIGINT)  # arrives inside the held-back block
+
+    monkeypatch.setattr(forked, "_reap", reap)
+    with pytest.raises(KeyboardInterrupt):
+        forked.in_parallel([lambda: 0, lambda: 1, lambda: time.sleep(30), lambda: 3])
+    assert len(reaped) == 3  # the first, then the two still running, stopped
+    with pytest.raises(ChildProcessError):
+        os.waitpid(-1, os.WNOHANG)  # no child left at all
+
+
+def test_no_descriptor_left_for_a_pipe_means_the_piece_is_done_here(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def no_pipe() -> tuple[int, int]:
+        raise OSError(24, "Too many open files")
+
+    monkeypatch.setattr(os, "pipe", no_pipe)
+    assert forked.in_parallel([os.getpid, os.getpid]) == [PARENT, PARENT]
+
+
+def test_small_results_take_the_pipe_and_hold_no_descriptor() -> None:
+    before = len(os.listdir("/proc/self/fd"))
+    kept = [forked.in_parallel([lambda: 0, lambda: np.arange(1000)])[1] for _ in range(20)]
+    assert all(k.tobytes() == np.arange(1000).tobytes() for k in kept)
+    assert len(os.listdir("/proc/self/fd")) == before

@@ -240,27 +240,34 @@ _SENSOR_BYTES, _STAMP_BYTES = 24, 16
 def _parts(
     container: Container, processes: int, wanted: tuple[_Wanted, ...]
 ) -> tuple[Container, ...]:
-    """The parts to read at once: as many as ``processes`` allows and the copies' memory fits.
+    """The parts to read at once: as many as ``processes`` allows, each of at least
+    :data:`imuchar.forked.MIN_SAMPLES` messages, and the copies' memory fits.
 
     A copy holds its part's arrays, and this process a second copy of them as they arrive:
-    twice the decoded arrays of every part but the first.
+    twice the decoded arrays of every part but the first (the parts hold about equal shares
+    of the messages asked for: :meth:`~imuchar.io.messages.Container.split`).
     """
     if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
         raise InputError(f"processes must be a whole number, at least 1; got {processes!r}")
-    if processes == 1 or min(w.topic.count for w in wanted) < forked.MIN_SAMPLES:
-        return (container,)  # counts unknown (-1), or too few to be worth a copy
+    fewest = min(w.topic.count for w in wanted)  # -1 where the index does not say
+    n = min(processes, fewest // max(1, forked.MIN_SAMPLES))
     decoded = sum(w.topic.count * (_STAMP_BYTES + _SENSOR_BYTES * len(w.sensors)) for w in wanted)
-    n = processes
     while n > 1 and 2 * decoded * (n - 1) / n > forked.COPY_BUDGET_BYTES:
         n -= 1
-    return container.split(n) if n > 1 else (container,)
+    split = getattr(container, "split", None)
+    if n < 2 or split is None:
+        return (container,)
+    parts: tuple[Container, ...] = split(n, [w.topic.topic for w in wanted])
+    return parts
 
 
 def _read_part(
     part: Container, infos: dict[str, _Wanted], time: TimeSource, log_times: bool
 ) -> tuple[dict[str, _Growing], list[str]]:
     """A part of the file on its own (in a copy): its arrays, cut to size, and its warnings."""
-    store = {name: _Growing(w.topic.count, len(w.sensors), time) for name, w in infos.items()}
+    counts = {t.topic: t.count for t in part.topics()}  # the part's own
+    store = {name: _Growing(counts.get(name, w.topic.count), len(w.sensors), time)
+             for name, w in infos.items()}  # fmt: skip
     _fill(part, infos, store, log_times, lambda position: None)
     return {name: got.trimmed() for name, got in store.items()}, part.warnings
 
@@ -272,34 +279,42 @@ def _fill_in_parts(
     store: dict[str, _Growing],
     time: TimeSource,
     log_times: bool,
-    advance: Callable[[int], None],
+    advance: _Progress,
+    interrupted: Callable[[], bool],
 ) -> None:
     """:func:`_fill`, the first part here and the others in forked copies at the same time.
 
-    The first part's bar moves for the whole file (the parts are of about equal size).  An
-    error in a later part is raised by a read of the whole file here, so that it names the
-    message by its place in the file, as a read in one piece does.
+    The first part's bar moves for the whole file (the parts are of about equal size).  Where
+    a part meets damage (a warning) or an error, the parts are put aside and the whole file is
+    read here, in one piece: its warnings then say what was lost since the last message read
+    before, and its errors name a message by its place in the file, as always.
     """
     scale = container.size_bytes / max(1, parts[0].size_bytes)
+    last = container.size_bytes - 1  # the bar closes at the end, when every part is in
 
     def first() -> None:
-        _fill(parts[0], infos, store, log_times, lambda position: advance(int(position * scale)))
+        _fill(parts[0], infos, store, log_times, lambda at: advance(min(int(at * scale), last)))
 
     def later(part: Container) -> Callable[[], tuple[dict[str, _Growing], list[str]]]:
         return lambda: _read_part(part, infos, time, log_times)
 
     try:
         done = forked.in_parallel([first, *(later(part) for part in parts[1:])])
+        damaged = bool(parts[0].warnings) or any(got[1] for got in done[1:] if got)
     except ImucharError:
+        if interrupted():
+            raise
+        damaged = True
+    if damaged:
+        for part in parts:
+            part.warnings.clear()
         for name, w in infos.items():
             store[name] = _Growing(w.topic.count, len(w.sensors), time)
         _fill(container, infos, store, log_times, advance)
         return
-    for part, got in zip(parts[1:], done[1:], strict=True):
+    for got in done[1:]:
         assert got is not None
-        arrays, warnings = got
-        part.warnings[:] = warnings
-        for name, other in arrays.items():
+        for name, other in got[0].items():
             store[name].absorb(other)
 
 
@@ -409,7 +424,7 @@ def _read_container(
         if len(parts) == 1:
             _fill(container, infos, store, log_times, advance)
         else:
-            _fill_in_parts(container, parts, infos, store, time, log_times, advance)
+            _fill_in_parts(container, parts, infos, store, time, log_times, advance, interrupted)
         if interrupted():  # a library turned Ctrl-C into an error of its own, then a warning
             raise KeyboardInterrupt
     except (KeyboardInterrupt, Exception) as exc:
@@ -424,10 +439,7 @@ def _read_container(
     finally:
         watch.__exit__(None, None, None)
     advance(container.size_bytes)
-    warnings = list(container.warnings)
-    for part in parts:
-        if part is not container:
-            warnings += part.warnings
+    warnings = list(container.warnings)  # the parts' are empty: see _fill_in_parts
     series: dict[Sensor, SensorSeries] = {}
     time_source: str = time
     for name, w in infos.items():

@@ -139,11 +139,13 @@ class Container(Protocol):
         """
         ...
 
-    def split(self, n: int) -> tuple[Container, ...]:
-        """Up to ``n`` containers of consecutive parts of the file, to read in parallel.
+    def split(self, n: int, topics: Collection[str]) -> tuple[Container, ...]:
+        """Up to ``n`` containers of consecutive parts of the file, to read in parallel, each
+        with about an equal share of the messages of ``topics``.
 
         Their batches, one part after the other, are the batches of the whole; each keeps its
-        own :attr:`warnings` and :attr:`size_bytes` (the bytes it covers).  ``(self,)`` where
-        the file cannot be cut (no index to cut it by, or damage).
+        own :attr:`warnings`, :attr:`size_bytes` (the bytes it covers) and counts (in
+        :meth:`topics`).  ``(self,)`` where the file cannot be cut (no index to cut it by, or
+        damage).
         """
         ...

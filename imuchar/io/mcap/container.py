@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 import os
 import struct
@@ -11,6 +12,7 @@ from pathlib import Path
 from typing import BinaryIO
 
 import numpy as np
+import numpy.typing as npt
 
 from imuchar.errors import LogError, LogFormatError
 from imuchar.io.files import require_file
@@ -84,39 +86,72 @@ class McapContainer:
         self._channels: dict[int, _Channel] = {}
         self._range: tuple[int, int] | None = None  # a part of the file (see split), in bytes
 
-    def split(self, n: int) -> tuple[McapContainer, ...]:
-        """The file as up to ``n`` parts of about equal size, each a run of whole chunks.
+    def split(self, n: int, topics: Collection[str]) -> tuple[McapContainer, ...]:
+        """The file as up to ``n`` parts, each a run of whole chunks holding about an equal
+        share of the messages of ``topics`` (counted by the chunks' Message Index records).
 
-        Only a file whose summary section holds (and whose indexed chunks are where it says) is
-        split; any other gives ``(self,)``.  Each part reads its own bytes and keeps its own
-        :attr:`warnings`; their batches, one part after the other, are those of the whole.
+        Only a file whose summary section holds, with statistics, whose indexed chunks and
+        message indexes are where it says, and in which nothing was found damaged so far, is
+        split; any other gives ``(self,)``.  Each part reads its own bytes, keeps its own
+        :attr:`warnings` and gives its own counts in :meth:`topics`; their batches, one part
+        after the other, are those of the whole.
         """
         summary = self._read_summary()
-        if n < 2 or self._range is not None or not (summary.ok and len(summary.chunks) >= n):
+        if (
+            n < 2
+            or self._range is not None
+            or self.warnings
+            or not (summary.ok and summary.statistics is not None and len(summary.chunks) >= n)
+        ):
             return (self,)
-        chunks = summary.chunks
+        ids = {c.id: c.topic for c in self._channels.values() if c.topic in set(topics)}
+        counts = self._indexed_counts(ids)
+        if counts is None:
+            return (self,)
+        weights = np.cumsum(counts.sum(axis=1))
+        cuts = np.searchsorted(weights, weights[-1] * np.arange(1, n) / n, side="right")
+        edges = sorted({0, *cuts.tolist(), len(summary.chunks)})
+        parts = []
+        for a, b in itertools.pairwise(edges):
+            part = copy.copy(self)
+            start = summary.chunks[a].offset if a else len(MAGIC)
+            stop = summary.chunks[b].offset if b < len(summary.chunks) else summary.data_end
+            part._range = (start, stop)
+            part.size_bytes = stop if start == len(MAGIC) else stop - start
+            part.warnings = []
+            mine = dict(zip(ids, counts[a:b].sum(axis=0).tolist(), strict=True))
+            per_topic = {t: sum(k for cid, k in mine.items() if ids[cid] == t) for t in topics}
+            part._topics = tuple(
+                dataclasses.replace(t, count=per_topic.get(t.topic, -1)) for t in self.topics()
+            )
+            parts.append(part)
+        return tuple(parts) if len(parts) > 1 else (self,)
+
+    def _indexed_counts(self, ids: dict[int, str]) -> npt.NDArray[np.int64] | None:
+        """Messages of each channel of ``ids`` in each indexed chunk, shape (chunks, channels),
+        from the chunks' Message Index records; None where a chunk or an index is not where
+        the summary says."""
+        chunks = self._read_summary().chunks
+        out = np.zeros((len(chunks), len(ids)), dtype=np.int64)
         with self._open() as file:
-            for ci in chunks:  # a chunk record, of the indexed length, at each indexed offset
+            for i, ci in enumerate(chunks):
                 file.seek(ci.offset)
                 head = file.read(9)
                 if len(head) < 9 or _RECORD.unpack(head) != (_CHUNK, ci.length - 9):
-                    return (self,)
-        edges = [len(MAGIC)]
-        span = summary.data_end - len(MAGIC)
-        for k in range(1, n):
-            goal = len(MAGIC) + span * k / n
-            at = min(chunks, key=lambda ci: abs(ci.offset - goal)).offset
-            if at > edges[-1]:
-                edges.append(at)
-        edges.append(summary.data_end)
-        parts = []
-        for start, stop in itertools.pairwise(edges):
-            part = copy.copy(self)
-            part._range = (start, stop)
-            part.size_bytes = stop - start if start > len(MAGIC) else stop
-            part.warnings = []
-            parts.append(part)
-        return tuple(parts)
+                    return None
+                for j, cid in enumerate(ids):
+                    at = ci.index_offsets.get(cid)
+                    if at is None:
+                        continue
+                    file.seek(at)
+                    head = file.read(15)
+                    if len(head) < 15:
+                        return None
+                    opcode, length, channel, size = struct.unpack("<BQHI", head)
+                    if opcode != _MESSAGE_INDEX or channel != cid or size != length - 6:
+                        return None
+                    out[i, j] = size // 16
+        return out
 
     def topics(self) -> tuple[TopicInfo, ...]:
         """Every channel as a :class:`TopicInfo`, with counts and times where known.

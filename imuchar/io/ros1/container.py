@@ -107,6 +107,7 @@ class Ros1BagContainer:
             )
         self._cache: _Summary | None = None
         self._part: tuple[int, int] | None = None  # a run of the indexed chunks (see split)
+        self._part_topics: tuple[TopicInfo, ...] = ()  # and the part's own counts
 
     def topics(self) -> tuple[TopicInfo, ...]:
         """Every topic, with counts and first / last log times (ns) from the index.
@@ -116,16 +117,17 @@ class Ros1BagContainer:
         LogError
             If the file cannot be read, or nothing of it is readable.
         """
-        return self._summary().topics
+        return self._part_topics or self._summary().topics
 
     def md5(self, topic: str) -> str | None:
         """The MD5 sum of the message definition of ``topic`` (None for an unknown topic)."""
         conns = self._summary().topic_conns.get(topic, ())
         return self._summary().connections[conns[0]].md5sum if conns else None
 
-    def split(self, n: int) -> tuple[Container, ...]:
-        """The bag as up to ``n`` parts with about equal numbers of messages, each a run of the
-        chunks its index lists (:meth:`imuchar.io.messages.Container.split`).
+    def split(self, n: int, topics: Collection[str]) -> tuple[Container, ...]:
+        """The bag as up to ``n`` parts, each a run of the chunks its index lists holding about
+        an equal share of the messages of ``topics``
+        (:meth:`imuchar.io.messages.Container.split`).
 
         Only a bag whose index was read without damage is split; any other gives ``(self,)``.
         """
@@ -133,9 +135,13 @@ class Ros1BagContainer:
         infos = summary.infos
         if n < 2 or self._part is not None or infos is None or self.warnings or len(infos) < n:
             return (self,)
-        weights = np.cumsum([sum(info.counts.values()) for info in infos])
-        goals = weights[-1] * np.arange(1, n) / n
-        edges = sorted({0, *np.searchsorted(weights, goals, side="right").tolist(), len(infos)})
+        conns = {c: t for t in topics for c in summary.topic_conns.get(t, ())}
+        counts = np.array([[info.counts.get(c, 0) for c in conns] for info in infos], np.int64)
+        weights = np.cumsum(counts.sum(axis=1))
+        if not weights.size or weights[-1] == 0:
+            return (self,)
+        cuts = np.searchsorted(weights, weights[-1] * np.arange(1, n) / n, side="right")
+        edges = sorted({0, *cuts.tolist(), len(infos)})
         parts = []
         for a, b in itertools.pairwise(edges):
             part = copy.copy(self)
@@ -143,6 +149,11 @@ class Ros1BagContainer:
             part.warnings = []
             start = infos[a].pos if a else 0
             part.size_bytes = (infos[b].pos if b < len(infos) else self._file_bytes) - start
+            mine = dict(zip(conns, counts[a:b].sum(axis=0).tolist(), strict=True))
+            per_topic = {t: sum(k for c, k in mine.items() if conns[c] == t) for t in topics}
+            part._part_topics = tuple(
+                replace(t, count=per_topic.get(t.topic, -1)) for t in summary.topics
+            )
             parts.append(part)
         return tuple(parts) if len(parts) > 1 else (self,)
 

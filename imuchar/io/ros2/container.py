@@ -340,7 +340,7 @@ class Ros2BagContainer:
         return McapContainer(self._readable(file))
 
     # -- messages --------------------------------------------------------------------------
-    def split(self, n: int) -> tuple[Container, ...]:
+    def split(self, n: int, topics: Collection[str]) -> tuple[Container, ...]:
         """``(self,)``: not cut into parts yet (see :meth:`imuchar.io.messages.Container.split`)."""
         return (self,)
 
