@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from imuchar.arrays import median
 from imuchar.records import ImuLog, SensorSeries
 from imuchar.units import DEG, STANDARD_GRAVITY
 
@@ -60,17 +61,6 @@ class Spikes:
     size: FloatArray
 
 
-def _median(values: FloatArray) -> float:
-    """``np.median`` of finite values, bit for bit, without its NaN check (which imports
-    numpy.ma, 10 ms of every run)."""
-    n = values.size
-    k = n // 2
-    if n % 2:
-        return float(np.partition(values, k)[k])
-    low, high = np.partition(values, [k - 1, k])[k - 1 : k + 1]
-    return float((low + high) / 2.0)
-
-
 def robust_sigma(values: FloatArray) -> float:
     """1.4826 times the median absolute deviation (the sigma of Gaussian values).
 
@@ -81,9 +71,9 @@ def robust_sigma(values: FloatArray) -> float:
     sub = values[::step]
     if sub.size == 0:
         return 0.0
-    centre = _median(sub)
+    centre = median(sub)
     dev = np.abs(sub - centre)
-    mad = _median(dev)
+    mad = median(dev)
     if mad > 0.0:
         return 1.4826 * mad
     return 1.2533 * float(np.mean(dev))
@@ -119,7 +109,7 @@ def find_spikes(name: str, y: FloatArray, sigmas: float = SPIKE_SIGMAS) -> Spike
         return empty
     y = np.ascontiguousarray(y)
     n = y.size - 2  # residuals; residual j belongs to sample j + 1
-    sigma = 1.4826 * _median(_residuals(y, np.arange(0, n, max(1, n // _SIGMA_POINTS))))
+    sigma = 1.4826 * median(_residuals(y, np.arange(0, n, max(1, n // _SIGMA_POINTS))))
     if not sigma > 0.0:
         total = sum(
             float(np.sum(_residual_block(y, s, min(s + _BLOCK, n)))) for s in range(0, n, _BLOCK)
@@ -205,7 +195,7 @@ def channel_clipping(
     sigma = robust_sigma(sub)
     if not sigma > 0.0:
         return None
-    centre = _median(sub)
+    centre = median(sub)
     top, bottom = extremes if extremes is not None else (float(y.max()), float(y.min()))
     lines = []
     for label, value in (("maximum", top), ("minimum", bottom)):

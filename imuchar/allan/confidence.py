@@ -33,6 +33,7 @@ import numpy.typing as npt
 
 from imuchar.allan.chi2 import chi2_quantile
 from imuchar.allan.estimators import ESTIMATORS, Estimator, max_factor
+from imuchar.arrays import unique
 from imuchar.errors import InputError, RecordTooShortError
 
 FloatArray = npt.NDArray[np.float64]
@@ -519,7 +520,7 @@ def _nodes(j_last: int, stride: int) -> FloatArray:
         half = (stop - start) // 2
         g = grade[grade <= half]
         pieces.extend([start + g, stop - g])
-    return np.unique(np.concatenate(pieces)).astype(np.float64)
+    return unique(np.concatenate(pieces)).astype(np.float64)
 
 
 def confidence_interval(

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from imuchar import arrays
 from imuchar.errors import InputError, LogError
 from imuchar.records import Gap, Timing
 
@@ -287,7 +288,7 @@ def _analyse(
     # The median of a strided sample of at most about 2^20 periods: the nominal period is
     # then refined by the mean of all the periods within 5 % of it, so the exact median is not
     # needed, and at 10^7 stamps the full one (a partition of a copy) cost 0.3 s.
-    median = float(np.median(periods[:: max(1, periods.size >> 20)]))
+    median = arrays.median(periods[:: max(1, periods.size >> 20)])
     # The nominal period is the median, refined by the mean of the periods within 5 % of it:
     # stamps quantised to a clock tick (or epoch seconds in float64, 0.24 us apart) alternate
     # between two periods, and the median alone picks one of them.
@@ -336,7 +337,7 @@ def _rebase_resets(
     positive = sample[sample > 0]
     if positive.size == 0:
         return t, []
-    typical = float(np.median(positive))
+    typical = arrays.median(positive)
     back = np.flatnonzero(steps < -gap_factor * typical)
     back = back[back + _RESET_RUN < steps.size]
     if back.size > 100_000:  # stamps in no order at all, not a clock that was reset
@@ -398,7 +399,7 @@ def _regularity_notes(
     n_blocks = min(20, periods.size // 50)
     if n_blocks >= 2:
         blocks = np.array_split(periods, n_blocks)
-        medians = np.array([float(np.median(b)) for b in blocks])
+        medians = np.array([arrays.median(b) for b in blocks])
         first = medians[0]
         off = np.flatnonzero((medians > RATE_CHANGE * first) | (medians < first / RATE_CHANGE))
         if off.size and first > 0:
