@@ -448,7 +448,7 @@ def _fixed_layout_supported(
         return md5 == STANDARD_MD5[typename]
     if definition is None:
         return True
-    if definition_digest(definition) == STANDARD_DIGESTS.get((typename, encoding)):
+    if normal_form(definition) == STANDARD_DEFINITIONS.get((typename, encoding)):
         return True  # the standard text, comments and spacing aside: no need to parse it
     parsed = _parse_definition(definition, typename)
     return parsed is not None and _same_as_standard(
@@ -456,32 +456,94 @@ def _fixed_layout_supported(
     )
 
 
-#: SHA-256 of :func:`definition_digest`'s normal form of the standard definitions, as rosbags'
-#: ``generate_msgdef`` (and the ROS tools) write them: a definition with this digest is the
-#: standard one without parsing it, which spares loading rosbags' type stores (0.15 s).
-#: ``tests/io/test_decode.py`` regenerates them.
-STANDARD_DIGESTS: dict[tuple[str, str], str] = {
-    ("sensor_msgs/msg/Imu", "cdr"):
-        "2cebd70986a456bc4171ec220bcc64a6f0d1064337a6ab967994325668bb7fe3",
-    ("geometry_msgs/msg/Vector3Stamped", "cdr"):
-        "ee57f493ee34af5cd01ef09250572b66ee2343d2fb92d8d971a73163d5b6521f",
-    ("sensor_msgs/msg/Imu", "ros1"):
-        "65d854ea0423e0ec910a92b6ce10700fad0f74273bc520281db28642a6f2dccb",
-    ("geometry_msgs/msg/Vector3Stamped", "ros1"):
-        "09340acc56938631ec07abc51cf44b2328a353dd310a8d840a999cc714e0bacb",
+#: The standard definitions (ROS 2 Humble for CDR, ROS 1 Noetic for ros1) in the normal form of
+#: :func:`normal_form`, as rosbags' ``generate_msgdef`` (and the ROS tools) write them: a
+#: definition of this form is the standard one without parsing it, which spares loading
+#: rosbags' type stores (0.15 s). ``tests/io/test_decode.py`` checks them against rosbags.
+STANDARD_DEFINITIONS: dict[tuple[str, str], str] = {
+    ("sensor_msgs/msg/Imu", "cdr"): "\n".join((
+        "std_msgs/Header header",
+        "geometry_msgs/Quaternion orientation",
+        "float64[9] orientation_covariance",
+        "geometry_msgs/Vector3 angular_velocity",
+        "float64[9] angular_velocity_covariance",
+        "geometry_msgs/Vector3 linear_acceleration",
+        "float64[9] linear_acceleration_covariance",
+        "MSG: std_msgs/Header",
+        "builtin_interfaces/Time stamp",
+        "string frame_id",
+        "MSG: builtin_interfaces/Time",
+        "int32 sec",
+        "uint32 nanosec",
+        "MSG: geometry_msgs/Quaternion",
+        "float64 x",
+        "float64 y",
+        "float64 z",
+        "float64 w",
+        "MSG: geometry_msgs/Vector3",
+        "float64 x",
+        "float64 y",
+        "float64 z",
+    )),
+    ("geometry_msgs/msg/Vector3Stamped", "cdr"): "\n".join((
+        "std_msgs/Header header",
+        "geometry_msgs/Vector3 vector",
+        "MSG: std_msgs/Header",
+        "builtin_interfaces/Time stamp",
+        "string frame_id",
+        "MSG: builtin_interfaces/Time",
+        "int32 sec",
+        "uint32 nanosec",
+        "MSG: geometry_msgs/Vector3",
+        "float64 x",
+        "float64 y",
+        "float64 z",
+    )),
+    ("sensor_msgs/msg/Imu", "ros1"): "\n".join((
+        "std_msgs/Header header",
+        "geometry_msgs/Quaternion orientation",
+        "float64[9] orientation_covariance",
+        "geometry_msgs/Vector3 angular_velocity",
+        "float64[9] angular_velocity_covariance",
+        "geometry_msgs/Vector3 linear_acceleration",
+        "float64[9] linear_acceleration_covariance",
+        "MSG: std_msgs/Header",
+        "uint32 seq",
+        "time stamp",
+        "string frame_id",
+        "MSG: geometry_msgs/Quaternion",
+        "float64 x",
+        "float64 y",
+        "float64 z",
+        "float64 w",
+        "MSG: geometry_msgs/Vector3",
+        "float64 x",
+        "float64 y",
+        "float64 z",
+    )),
+    ("geometry_msgs/msg/Vector3Stamped", "ros1"): "\n".join((
+        "std_msgs/Header header",
+        "geometry_msgs/Vector3 vector",
+        "MSG: std_msgs/Header",
+        "uint32 seq",
+        "time stamp",
+        "string frame_id",
+        "MSG: geometry_msgs/Vector3",
+        "float64 x",
+        "float64 y",
+        "float64 z",
+    )),
 }  # fmt: skip
 
 
-def definition_digest(definition: str) -> str:
-    """SHA-256 of a msg definition with comments, blank lines and separators removed."""
-    import hashlib
-
+def normal_form(definition: str) -> str:
+    """A msg definition with comments, blank lines and separators removed, spaces collapsed."""
     lines = []
     for line in definition.splitlines():
         line = line.split("#", 1)[0].strip()
         if line and set(line) != {"="}:
             lines.append(" ".join(line.split()))
-    return hashlib.sha256("\n".join(lines).encode()).hexdigest()
+    return "\n".join(lines)
 
 
 def _clean_md5(md5: str | None) -> str | None:

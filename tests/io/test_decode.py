@@ -473,15 +473,16 @@ def test_message_outside_its_chunk_raises_log_error() -> None:
         decode(broken, IMU, "ros1")
 
 
-def test_standard_digests_are_those_of_rosbags_definitions() -> None:
+def test_standard_definitions_are_those_of_rosbags() -> None:
     from rosbags.typesys import Stores, get_typestore
 
-    from imuchar.io.decode import STANDARD_DIGESTS, definition_digest
+    from imuchar.io.decode import STANDARD_DEFINITIONS, normal_form
 
-    for (typename, encoding), digest in STANDARD_DIGESTS.items():
+    assert len(STANDARD_DEFINITIONS) == 4
+    for (typename, encoding), standard in STANDARD_DEFINITIONS.items():
         store = get_typestore(Stores.ROS2_HUMBLE if encoding == "cdr" else Stores.ROS1_NOETIC)
         text, _ = store.generate_msgdef(typename, ros_version=2 if encoding == "cdr" else 1)
-        assert definition_digest(text) == digest, (typename, encoding)
+        assert normal_form(text) == standard, (typename, encoding)
         # comments and spacing do not change it; a changed field does
-        assert definition_digest("# comment\n" + text.replace(" ", "  ")) == digest
-        assert definition_digest(text.replace("float64 x", "float32 x", 1)) != digest
+        assert normal_form("# comment\n" + text.replace(" ", "  ")) == standard
+        assert normal_form(text.replace("float64 x", "float32 x", 1)) != standard
