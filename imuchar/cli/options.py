@@ -194,10 +194,37 @@ DURATION = DurationType()
 """Use as ``type=DURATION``: ``--duration 20m`` arrives as ``1200.0``."""
 
 
+#: Where a container's CPU quota is (cgroup v2, then v1): a quota of 2 CPUs on a 16-CPU host.
+CPU_QUOTA_FILES = ("/sys/fs/cgroup/cpu.max", "/sys/fs/cgroup/cpu/cpu.cfs_quota_us")
+
+
 def cpus() -> int:
-    """The CPUs this process may run on: how many parts one log is read and analysed in."""
+    """The CPUs this process may run on (its affinity, within a cgroup CPU quota if any): how
+    many parts one log is read and analysed in."""
     import os
 
     if hasattr(os, "sched_getaffinity"):
-        return max(1, len(os.sched_getaffinity(0)))
-    return os.cpu_count() or 1
+        n = max(1, len(os.sched_getaffinity(0)))
+    else:
+        n = os.cpu_count() or 1
+    quota = _cpu_quota()
+    return n if quota is None else max(1, min(n, quota))
+
+
+def _cpu_quota() -> int | None:
+    """CPUs the cgroup quota allows (rounded up), or None without a quota."""
+    import math
+    from pathlib import Path
+
+    v2, v1 = (Path(p) for p in CPU_QUOTA_FILES)
+    try:
+        if v2.is_file():
+            quota, period = v2.read_text().split()[:2]
+            return None if quota == "max" else math.ceil(int(quota) / int(period))
+        if v1.is_file():
+            quota = v1.read_text().strip()
+            period = (v1.parent / "cpu.cfs_period_us").read_text().strip()
+            return None if int(quota) <= 0 else math.ceil(int(quota) / int(period))
+    except (OSError, ValueError):
+        return None
+    return None
