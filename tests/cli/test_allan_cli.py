@@ -160,3 +160,33 @@ def test_python_dash_m_works() -> None:
         [sys.executable, "-m", "imuchar", "--help"], capture_output=True, text=True, check=True
     )
     assert "allan" in out.stdout and "simulate" in out.stdout
+
+
+def test_jobs_is_the_processes_of_one_log_and_the_logs_at_once_of_several(
+    log_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import imuchar.analysis
+    import imuchar.cli.allan
+    import imuchar.io
+
+    seen: list[tuple[str, int]] = []
+    real_read, real_analyse = imuchar.io.read_log, imuchar.analysis.analyse_log
+
+    def read_log(path: object, **kw: object) -> object:
+        seen.append(("read", int(kw["processes"])))  # type: ignore[call-overload]
+        return real_read(path, **kw)  # type: ignore[arg-type]
+
+    def analyse_log(log: object, **kw: object) -> object:
+        seen.append(("analyse", int(kw["processes"])))  # type: ignore[call-overload]
+        return real_analyse(log, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(imuchar.io, "read_log", read_log)
+    monkeypatch.setattr(imuchar.analysis, "analyse_log", analyse_log)
+    monkeypatch.setattr(imuchar.cli.allan, "cpus", lambda: 5)
+    for args, each in (([], 5), (["--jobs", "1"], 1), (["--jobs", "3"], 3)):
+        seen.clear()
+        assert run("allan", str(log_path), *args)[0] == 0
+        assert seen == [("read", each), ("analyse", each)]
+    seen.clear()
+    assert run("allan", str(log_path), str(log_path))[0] == 0  # several: one at a time
+    assert seen == [("read", 5), ("analyse", 5)] * 2
