@@ -109,6 +109,22 @@ def test_a_ros1_bag_in_parts_is_the_bag_read_in_one_piece(
     assert len(copies) == 1 + 2
 
 
+def test_a_ros2_bag_of_one_mcap_file_in_parts_is_the_bag_read_in_one_piece(
+    tmp_path: Path, copies: list[object]
+) -> None:
+    from imuchar.io.ros2 import Ros2BagContainer
+
+    log = _log(seconds=600.0)  # 60,000 messages: the writer's 1 MB chunks, about 20 of them
+    mcap_bag = write_log(log, tmp_path / "bag", format="ros2", storage="mcap")
+    parts = Ros2BagContainer(mcap_bag).split(2, ["/imu/data"])
+    assert len(parts) == 2
+    assert sum(p.topics()[0].count for p in parts) == 60_000
+    _assert_same(read_log(mcap_bag, processes=1), read_log(mcap_bag, processes=2))
+    assert len(copies) == 1
+    sqlite_bag = write_log(_log(), tmp_path / "sqlite", format="ros2", storage="sqlite3")
+    assert len(Ros2BagContainer(sqlite_bag).split(2, ["/imu/data"])) == 1  # not cut (yet)
+
+
 def test_split_cuts_at_chunks_and_the_parts_hold_every_message(tmp_path: Path) -> None:
     path = write_log(_log(), tmp_path / "log.mcap", chunk_size=1 << 14)
     whole = McapContainer(path)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import copy
 import dataclasses
 import os
 import shutil
@@ -126,6 +127,7 @@ class Ros2BagContainer:
             raise InputError(f"page_rows must be a positive integer; got {page_rows!r}")
         self._page_rows = page_rows
         self._topics: tuple[TopicInfo, ...] | None = None
+        self._inner: McapContainer | None = None  # a part of the bag's one MCAP file (split)
         self._local: dict[Path, Path] = {}
         self._journaled: set[Path] = set()
         self._scratch: Path | None = None
@@ -330,6 +332,8 @@ class Ros2BagContainer:
         return f"{file.path}: {problem}"
 
     def _mcap(self, file: _File) -> McapContainer:
+        if self._inner is not None:  # a part (see split): its part of the file
+            return self._inner
         try:
             from imuchar.io.mcap.container import McapContainer
         except ImportError as exc:
@@ -341,8 +345,37 @@ class Ros2BagContainer:
 
     # -- messages --------------------------------------------------------------------------
     def split(self, n: int, topics: Collection[str]) -> tuple[Container, ...]:
-        """``(self,)``: not cut into parts yet (see :meth:`imuchar.io.messages.Container.split`)."""
-        return (self,)
+        """A bag of one MCAP file, uncompressed message by message, as the parts of that file
+        (:meth:`imuchar.io.mcap.McapContainer.split`); any other bag (sqlite3, several files,
+        per-message compression, or warnings so far) gives ``(self,)``."""
+        files = self._layout.files
+        if (
+            n < 2
+            or self._inner is not None
+            or self.warnings
+            or len(files) != 1
+            or files[0].storage != "mcap"
+            or self._layout.message_compressed
+        ):
+            return (self,)
+        whole = self.topics()
+        if self.warnings:  # the topics said something is wrong: read in one piece
+            return (self,)
+        inner_parts = self._mcap(files[0]).split(n, topics)
+        if len(inner_parts) < 2:
+            return (self,)
+        parts = []
+        for inner in inner_parts:
+            part = copy.copy(self)
+            part.warnings = []
+            part._inner = inner
+            part.size_bytes = inner.size_bytes
+            counts = {t.topic: t.count for t in inner.topics()}
+            part._topics = tuple(
+                dataclasses.replace(t, count=counts.get(t.topic, -1)) for t in whole
+            )
+            parts.append(part)
+        return tuple(parts)
 
     def batches(self, topics: Collection[str], *, log_times: bool = True) -> Iterator[RawBatch]:
         """Raw messages of ``topics``, file by file, in each file's order.
@@ -389,7 +422,8 @@ class Ros2BagContainer:
 
     def _account(self, read: dict[str, int], damaged: list[str]) -> None:
         """Warn what the damage cost; LogError if it cost every message asked for."""
-        expected = {t.topic: t.count for t in self._layout.topics}
+        counted = self._layout.topics if self._inner is None else self.topics()  # a part's own
+        expected = {t.topic: t.count for t in counted}
         if damaged and not any(read.values()) and any(expected.get(t, -1) != 0 for t in read):
             raise LogError(
                 f"{damaged[0]}; not one message of {', '.join(sorted(read))} could be read"
