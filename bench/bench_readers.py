@@ -2,7 +2,7 @@
 and of mcap's own decoders, on the same files.
 
 Run:  python bench/bench_readers.py [--minutes 60] [--rate 200] [--repeat 3] [--keep DIR]
-      [--formats mcap-none,mcap-lz4,mcap-zstd,bag-none,bag-lz4,bag-bz2,ros2-sqlite3]
+      [--formats mcap-none,mcap-lz4,mcap-zstd,bag-none,bag-lz4,bag-bz2,ros2-sqlite3,ros2-mcap]
 
 One synthetic still log per format (made by `imuchar simulate`; an hour at 200 Hz is 720,000
 sensor_msgs/Imu messages) is read by
@@ -39,6 +39,7 @@ FORMATS = {
     "bag-lz4": ("bag", ["--compression", "lz4"]),
     "bag-bz2": ("bag", ["--compression", "bz2"]),
     "ros2-sqlite3": ("ros2", ["--storage", "sqlite3"]),
+    "ros2-mcap": ("ros2", ["--storage", "mcap"]),
 }
 
 IMUCHAR = r"""
@@ -136,7 +137,7 @@ def main() -> None:
             runs, twos = [], []
             for _ in range(args.repeat):  # alternately, so that both meet the same machine
                 runs.append(_run(IMUCHAR, path, "1"))
-                if not name.startswith("ros2"):  # a sqlite3 bag is read in one piece
+                if name != "ros2-sqlite3":  # a sqlite3 bag is read in one piece
                     twos.append(_run(IMUCHAR, path, "2"))
             runs = [r for r in runs if r]
             if not runs:
