@@ -152,11 +152,15 @@ def analyse_channel(
     )  # fmt: skip
 
 
-#: Bytes a channel in flight holds beyond the log (its samples, its phase, the passes' blocks).
-_CHANNEL_BYTES_PER_SAMPLE = 32
+#: Bytes a sample that a channel in flight holds beyond the log (its contiguous samples and
+#: the passes' blocks, about 1 MB more whatever its length): at 2 million samples 10.1 by
+#: tracemalloc for every estimator but the modified one (25.5: its cumulated phase, kept as
+#: an exact pair), whatever the tau grid.
+_CHANNEL_BYTES_PER_SAMPLE = 12
+_MODIFIED_BYTES_PER_SAMPLE = 28
 
 
-def _pieces(work: list[_Job], processes: int) -> list[list[_Job]]:
+def _pieces(work: list[_Job], processes: int, bytes_per_sample: int) -> list[list[_Job]]:
     """``work`` cut into at most ``processes`` runs of channels, as even as they come; fewer
     where the copies' memory would pass :data:`imuchar.forked.COPY_BUDGET_BYTES`, none for a
     record shorter than :data:`imuchar.forked.MIN_SAMPLES`."""
@@ -165,7 +169,7 @@ def _pieces(work: list[_Job], processes: int) -> list[list[_Job]]:
     samples = max((job[1].data.shape[0] for job in work), default=0)
     if samples < forked.MIN_SAMPLES:
         return [work]
-    affordable = 1 + forked.COPY_BUDGET_BYTES // max(1, _CHANNEL_BYTES_PER_SAMPLE * samples)
+    affordable = 1 + forked.COPY_BUDGET_BYTES // max(1, bytes_per_sample * samples)
     n = max(1, min(processes, len(work), affordable))
     edges = [k * len(work) // n for k in range(n + 1)]
     return [work[a:b] for a, b in itertools.pairwise(edges)]
@@ -202,8 +206,9 @@ def analyse_log(
     processes : int
         Channels analysed at once, each run of them in a forked copy of this process
         (:mod:`imuchar.forked`: Linux, no other thread running; elsewhere one by one).  The
-        results do not depend on it.  Each copy holds its channel's samples and phase, about
-        32 bytes a sample: fewer copies are used where they would pass
+        results do not depend on it.  Each copy holds its channel's samples and the passes'
+        blocks, about 10 bytes a sample (25 for the modified deviation): fewer copies are used
+        where they would pass
         :data:`imuchar.forked.COPY_BUDGET_BYTES` together.  An hour at 200 Hz on the 2-core
         test machine: 0.18-0.20 s with 2 against 0.25-0.32 s with 1.  (Threads were measured
         slower than one: the many small steps of the fit and intervals share the GIL.)
@@ -230,7 +235,10 @@ def analyse_log(
     def run(piece: list[_Job]) -> Callable[[], list[ChannelAnalysis]]:
         return lambda: [one(job) for job in piece]
 
-    done = forked.in_parallel([run(piece) for piece in _pieces(work, processes)])
+    per_sample = (
+        _MODIFIED_BYTES_PER_SAMPLE if estimator == "modified" else _CHANNEL_BYTES_PER_SAMPLE
+    )
+    done = forked.in_parallel([run(piece) for piece in _pieces(work, processes, per_sample)])
     channels = [channel for piece in done for channel in piece]
     warnings += [ch.clipping for ch in channels if ch.clipping]
     for ch in channels:

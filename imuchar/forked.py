@@ -30,7 +30,10 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, NoReturn, TypeVar
 
-__all__ = ["COPY_BUDGET_BYTES", "MIN_SAMPLES", "can_fork", "in_parallel"]
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["COPY_BUDGET_BYTES", "MIN_SAMPLES", "can_fork", "in_parallel", "shared_empty"]
 
 #: What the copies may add to the peak memory together: callers use fewer copies (or none)
 #: where their pieces would need more.  It is the 200 MB over the decoded arrays that the
@@ -108,6 +111,17 @@ def in_parallel(parts: Sequence[Callable[[], T]], *, fork: bool = True) -> list[
                     copy.close()
                     _stop(copy.pid)
     return [part() if got is _LOST else got for part, got in zip(parts, results, strict=True)]
+
+
+def shared_empty(shape: int | tuple[int, ...], dtype: npt.DTypeLike) -> npt.NDArray[Any]:
+    """An uninitialised array in memory shared with the copies forked after it is made
+    (an anonymous shared mapping): what a copy writes there, this process sees.  Its pages
+    are allocated as they are first written, like ``np.empty``'s."""
+    dtype = np.dtype(dtype)
+    count = int(np.prod(shape))
+    area = mmap.mmap(-1, max(1, count * dtype.itemsize))  # MAP_SHARED | MAP_ANONYMOUS
+    out: npt.NDArray[Any] = np.frombuffer(area, dtype=dtype, count=count).reshape(shape)
+    return out
 
 
 @dataclass

@@ -118,11 +118,11 @@ def test_channels_in_forked_copies_give_what_one_process_gives(
         accel=NoiseModel(random_walk=2e-3),
     )  # fmt: skip
     one = analyse_log(log, processes=1)
-    assert len(_pieces([("g", log.gyro, 0)] * 6, 4)) == 1  # 120,000 samples: not worth a copy
+    assert len(_pieces([("g", log.gyro, 0)] * 6, 4, 12)) == 1  # 120,000 samples: not worth a copy
     monkeypatch.setattr(forked, "MIN_SAMPLES", 0)
     work = [("g", log.gyro, 0)] * 6
-    assert [len(p) for p in _pieces(work, 4)] == [1, 2, 1, 2]
-    assert [len(p) for p in _pieces(work, 9)] == [1] * 6
+    assert [len(p) for p in _pieces(work, 4, 12)] == [1, 2, 1, 2]
+    assert [len(p) for p in _pieces(work, 9, 12)] == [1] * 6
     used: list[object] = []
     real = forked._receive
 
@@ -140,10 +140,45 @@ def test_channels_in_forked_copies_give_what_one_process_gives(
             assert a.curve.upper.tobytes() == b.curve.upper.tobytes()
         assert to_json_text(one) == to_json_text(many)  # every number it reports
     assert len(used) == 1 + 3 and forked._LOST not in used  # the copies' channels were used
-    # 32 bytes a sample in each copy: 120,000 samples fit 3.84 MB for one copy, not for two
-    monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 32 * 120_000)
-    assert len(_pieces(work, 4)) == 2
-    monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 32 * 120_000 - 1)
-    assert len(_pieces(work, 4)) == 1
+    # 12 bytes a sample in each copy: 120,000 samples fit 1.44 MB for one copy, not for two
+    monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 12 * 120_000)
+    assert len(_pieces(work, 4, 12)) == 2
+    monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 12 * 120_000 - 1)
+    assert len(_pieces(work, 4, 12)) == 1
     with pytest.raises(InputError, match="processes must be a whole number, at least 1"):
         analyse_log(log, processes=0)
+
+
+@pytest.mark.parametrize(
+    "estimator",
+    ["overlapping", "non-overlapping", "modified", "hadamard", "overlapping-hadamard", "total"],
+)
+def test_a_channel_holds_what_the_copies_budget_counts(estimator: str) -> None:
+    """The bytes a sample that analysis._pieces counts per channel in flight are an upper bound
+    of what the channel's analysis allocates (tracemalloc sees numpy's allocations)."""
+    import tracemalloc
+
+    from imuchar.analysis import (
+        _CHANNEL_BYTES_PER_SAMPLE,
+        _MODIFIED_BYTES_PER_SAMPLE,
+        analyse_channel,
+    )
+    from imuchar.simulate import NoiseModel, simulate
+
+    log = simulate(400.0, 500.0, gyro=NoiseModel(random_walk=1e-3), accel=None, seed=2)
+    assert log.gyro is not None
+    n = log.gyro.data.shape[0]
+    tracemalloc.start()
+    try:
+        analyse_channel("gyro_x", log.gyro, 0, estimator=estimator, taus=20, method="lsq",
+                        confidence=0.683, outliers="remove")  # fmt: skip
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    per_sample = (
+        _MODIFIED_BYTES_PER_SAMPLE if estimator == "modified" else _CHANNEL_BYTES_PER_SAMPLE
+    )
+    # its own copy of the samples at least; at most the budget's bytes a sample and the passes'
+    # blocks, about a megabyte whatever the length (what matters at the 10^7 samples where the
+    # budget bites)
+    assert 8 * n < peak <= per_sample * n + 2_000_000

@@ -122,15 +122,28 @@ class _Growing:
     header stamps are not kept at all.  At a day at 1 kHz either array is 0.7 GB.
     """
 
-    def __init__(self, expected: int, n_sensors: int, time: TimeSource) -> None:
-        n = max(expected, 1024)
-        self.stamp: npt.NDArray[np.int64] | None = (
-            np.empty(n, dtype=np.int64) if time == "header" else None
-        )
-        self.log: npt.NDArray[np.int64] | None = np.empty(n, dtype=np.int64)
+    def __init__(
+        self, expected: int, n_sensors: int, time: TimeSource, *, shared: bool = False
+    ) -> None:
+        # shared: exactly ``expected`` rows in memory shared with forked copies (each fills
+        # its part of the file into a slot of them); else at least 1024, grown as needed
+        n = max(expected, 1) if shared else max(expected, 1024)
+        empty = forked.shared_empty if shared else np.empty
+        self.stamp: npt.NDArray[np.int64] | None = empty(n, np.int64) if time == "header" else None
+        self.log: npt.NDArray[np.int64] | None = empty(n, np.int64)
         # one (n, 3) array per sensor: the series take them as they are, without a copy
-        self.vectors = [np.empty((n, 3), dtype=np.float64) for _ in range(n_sensors)]
+        self.vectors = [empty((n, 3), np.float64) for _ in range(n_sensors)]
         self.size = 0
+        self.grown = False  # whether the arrays had to be replaced by larger ones
+
+    def slot(self, start: int, stop: int) -> _Growing:
+        """A store of rows ``start:stop`` of these arrays (views): what one part fills."""
+        out = _Growing.__new__(_Growing)
+        out.stamp = None if self.stamp is None else self.stamp[start:stop]
+        out.log = None if self.log is None else self.log[start:stop]
+        out.vectors = [v[start:stop] for v in self.vectors]
+        out.size, out.grown = 0, False
+        return out
 
     def extend(self, stamp: npt.NDArray[np.int64], log: npt.NDArray[np.int64],
                vectors: list[npt.NDArray[np.float64]]) -> None:  # fmt: skip
@@ -141,6 +154,7 @@ class _Growing:
             self.stamp = None if self.stamp is None else np.resize(self.stamp, grow)
             self.log = None if self.log is None else np.resize(self.log, grow)
             self.vectors = [np.resize(v, (grow, 3)) for v in self.vectors]
+            self.grown = True
         if self.stamp is not None:
             self.stamp[self.size : end] = stamp
             if self.log is not None and stamp.size and stamp.any():
@@ -150,25 +164,6 @@ class _Growing:
         for mine, given in zip(self.vectors, vectors, strict=True):
             mine[self.size : end] = given
         self.size = end
-
-    def trimmed(self) -> _Growing:
-        """The same store with its arrays cut to what was filled (views): what a part sends."""
-        out = _Growing.__new__(_Growing)
-        n = out.size = self.size
-        out.stamp = None if self.stamp is None else self.stamp[:n]
-        out.log = None if self.log is None else self.log[:n]
-        out.vectors = [v[:n] for v in self.vectors]
-        return out
-
-    def absorb(self, other: _Growing) -> None:
-        """Append what ``other`` holds: the messages of the next part of the file."""
-        n = other.size
-        if other.log is None:
-            self.log = None  # the other part met a non-zero header stamp
-        stamp = other.stamp if other.stamp is not None else other.log
-        assert stamp is not None  # a store keeps header stamps, log times or both
-        log = other.log if other.log is not None else stamp
-        self.extend(stamp[:n], log[:n], [v[:n] for v in other.vectors])
 
 
 class _Progress:
@@ -241,19 +236,16 @@ def _parts(
     container: Container, processes: int, wanted: tuple[_Wanted, ...]
 ) -> tuple[Container, ...]:
     """The parts to read at once: as many as ``processes`` allows, each of at least
-    :data:`imuchar.forked.MIN_SAMPLES` messages, and the copies' memory fits.
+    :data:`imuchar.forked.MIN_SAMPLES` messages (with about equal shares of the messages
+    asked for: :meth:`~imuchar.io.messages.Container.split`).
 
-    A copy holds its part's arrays, and this process a second copy of them as they arrive:
-    twice the decoded arrays of every part but the first (the parts hold about equal shares
-    of the messages asked for: :meth:`~imuchar.io.messages.Container.split`).
+    No memory budget: every part is decoded into its slot of the same arrays, in memory shared
+    with the copies, so a copy holds only its chunk buffers.
     """
     if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
         raise InputError(f"processes must be a whole number, at least 1; got {processes!r}")
     fewest = min(w.topic.count for w in wanted)  # -1 where the index does not say
     n = min(processes, fewest // max(1, forked.MIN_SAMPLES))
-    decoded = sum(w.topic.count * (_STAMP_BYTES + _SENSOR_BYTES * len(w.sensors)) for w in wanted)
-    while n > 1 and 2 * decoded * (n - 1) / n > forked.COPY_BUDGET_BYTES:
-        n -= 1
     split = getattr(container, "split", None)
     if n < 2 or split is None:
         return (container,)
@@ -261,15 +253,11 @@ def _parts(
     return parts
 
 
-def _read_part(
-    part: Container, infos: dict[str, _Wanted], time: TimeSource, log_times: bool
-) -> tuple[dict[str, _Growing], list[str]]:
-    """A part of the file on its own (in a copy): its arrays, cut to size, and its warnings."""
-    counts = {t.topic: t.count for t in part.topics()}  # the part's own
-    store = {name: _Growing(counts.get(name, w.topic.count), len(w.sensors), time)
-             for name, w in infos.items()}  # fmt: skip
-    _fill(part, infos, store, log_times, lambda position: None)
-    return {name: got.trimmed() for name, got in store.items()}, part.warnings
+_Filled = dict[str, tuple[int, bool, bool]]  # topic: messages, grown, log times let go
+
+
+def _filled(store: dict[str, _Growing]) -> _Filled:
+    return {name: (g.size, g.grown, g.log is None) for name, g in store.items()}
 
 
 def _fill_in_parts(
@@ -284,38 +272,62 @@ def _fill_in_parts(
 ) -> None:
     """:func:`_fill`, the first part here and the others in forked copies at the same time.
 
-    The first part's bar moves for the whole file (the parts are of about equal size).  Where
-    a part meets damage (a warning) or an error, the parts are put aside and the whole file is
-    read here, in one piece: its warnings then say what was lost since the last message read
-    before, and its errors name a message by its place in the file, as always.
+    Every part is decoded into its slot of one set of arrays in shared memory (its place from
+    the counts the index gives each part), so nothing comes back but how many messages went
+    in.  The first part's bar moves for the whole file.  Where a part meets damage (a
+    warning), an error, or another count than its index says, the parts are put aside and the
+    whole file is read here, in one piece: its warnings then say what was lost since the last
+    message read before, and its errors name a message by its place in the file, as always.
     """
-    scale = container.size_bytes / max(1, parts[0].size_bytes)
-    last = container.size_bytes - 1  # the bar closes at the end, when every part is in
+    counts = [{t.topic: t.count for t in part.topics()} for part in parts]
+    if all(c.get(name, -1) >= 0 for c in counts for name in infos):
+        whole = {
+            name: _Growing(sum(c[name] for c in counts), len(w.sensors), time, shared=True)
+            for name, w in infos.items()
+        }
+        starts = {name: np.cumsum([0] + [c[name] for c in counts]).tolist() for name in infos}
+        slots = [
+            {name: whole[name].slot(starts[name][k], starts[name][k + 1]) for name in infos}
+            for k in range(len(parts))
+        ]
+        scale = container.size_bytes / max(1, parts[0].size_bytes)
+        last = container.size_bytes - 1  # the bar closes at the end, when every part is in
 
-    def first() -> None:
-        _fill(parts[0], infos, store, log_times, lambda at: advance(min(int(at * scale), last)))
+        def first() -> tuple[_Filled, list[str]]:
+            bar = lambda at: advance(min(int(at * scale), last))  # noqa: E731
+            _fill(parts[0], infos, slots[0], log_times, bar)
+            return _filled(slots[0]), parts[0].warnings
 
-    def later(part: Container) -> Callable[[], tuple[dict[str, _Growing], list[str]]]:
-        return lambda: _read_part(part, infos, time, log_times)
+        def later(k: int) -> Callable[[], tuple[_Filled, list[str]]]:
+            def read() -> tuple[_Filled, list[str]]:
+                _fill(parts[k], infos, slots[k], log_times, lambda at: None)
+                return _filled(slots[k]), parts[k].warnings
 
-    try:
-        done = forked.in_parallel([first, *(later(part) for part in parts[1:])])
-        damaged = bool(parts[0].warnings) or any(got[1] for got in done[1:] if got)
-    except ImucharError:
-        if interrupted():
-            raise
-        damaged = True
-    if damaged:
-        for part in parts:
-            part.warnings.clear()
-        for name, w in infos.items():
-            store[name] = _Growing(w.topic.count, len(w.sensors), time)
-        _fill(container, infos, store, log_times, advance)
-        return
-    for got in done[1:]:
-        assert got is not None
-        for name, other in got[0].items():
-            store[name].absorb(other)
+            return read
+
+        try:
+            done = forked.in_parallel([first, *(later(k) for k in range(1, len(parts)))])
+        except ImucharError:
+            if interrupted():
+                raise
+            done = []
+        whole_read = bool(done) and all(
+            not warned and got[name][:2] == (counts[k][name], False)
+            for k, (got, warned) in enumerate(done)
+            for name in infos
+        )
+        if whole_read:
+            for name, g in whole.items():
+                g.size = g.vectors[0].shape[0] if sum(c[name] for c in counts) else 0
+                if any(got[name][2] for got, _ in done):
+                    g.log = None  # a part met a non-zero header stamp: no fallback needed
+                store[name] = g
+            return
+    for part in parts:
+        part.warnings.clear()
+    for name, w in infos.items():
+        store[name] = _Growing(w.topic.count, len(w.sensors), time)
+    _fill(container, infos, store, log_times, advance)
 
 
 def read_container(
@@ -512,7 +524,7 @@ def _read_container(
         for k, sensor in enumerate(w.sensors):
             data = analysis.take(vectors[k])
             base = data.base
-            if isinstance(base, np.ndarray) and base.shape[0] > data.shape[0]:
+            if isinstance(base, np.ndarray) and base.nbytes > data.nbytes:
                 data = data.copy()  # a view of a larger growing array: keep only the samples
             scale = _unit_scale(sensor, gyro_unit if sensor == "gyro" else accel_unit)
             if scale != 1.0:
