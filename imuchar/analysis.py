@@ -161,15 +161,24 @@ _MODIFIED_BYTES_PER_SAMPLE = 28
 
 
 def _pieces(work: list[_Job], processes: int, bytes_per_sample: int) -> list[list[_Job]]:
-    """``work`` cut into at most ``processes`` runs of channels, as even as they come; fewer
-    where the copies' memory would pass :data:`imuchar.forked.COPY_BUDGET_BYTES`, none for a
-    record shorter than :data:`imuchar.forked.MIN_SAMPLES`."""
+    """``work`` cut into at most ``processes`` runs of channels, as even as they come; none
+    for a record shorter than :data:`imuchar.forked.MIN_SAMPLES`, and fewer where the copies'
+    channels would need more than :data:`imuchar.forked.COPY_BUDGET_BYTES` plus a quarter of
+    the log's arrays together.
+
+    The quarter: the long-log memory target is the arrays, half of them again and 200 MB;
+    this process's own channel in flight takes about a fifth of the arrays (12 of the 64
+    bytes of a sample of six channels and its time), which leaves the copies the rest.
+    """
     if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
         raise InputError(f"processes must be a whole number, at least 1; got {processes!r}")
     samples = max((job[1].data.shape[0] for job in work), default=0)
     if samples < forked.MIN_SAMPLES:
         return [work]
-    affordable = 1 + forked.COPY_BUDGET_BYTES // max(1, bytes_per_sample * samples)
+    series = {id(job[1]): job[1] for job in work}.values()
+    arrays = sum(s.data.nbytes + s.time_s.nbytes for s in series)
+    budget = forked.COPY_BUDGET_BYTES + arrays // 4
+    affordable = 1 + budget // max(1, bytes_per_sample * samples)
     n = max(1, min(processes, len(work), affordable))
     edges = [k * len(work) // n for k in range(n + 1)]
     return [work[a:b] for a, b in itertools.pairwise(edges)]
@@ -208,8 +217,8 @@ def analyse_log(
         (:mod:`imuchar.forked`: Linux, no other thread running; elsewhere one by one).  The
         results do not depend on it.  Each copy holds its channel's samples and the passes'
         blocks, about 10 bytes a sample (25 for the modified deviation): fewer copies are used
-        where they would pass
-        :data:`imuchar.forked.COPY_BUDGET_BYTES` together.  An hour at 200 Hz on the 2-core
+        where they would pass :data:`imuchar.forked.COPY_BUDGET_BYTES` and a quarter of the
+        log's arrays together (two processes for a day at 1 kHz).  An hour at 200 Hz on the 2-core
         test machine: 0.18-0.20 s with 2 against 0.25-0.32 s with 1.  (Threads were measured
         slower than one: the many small steps of the fit and intervals share the GIL.)
 
