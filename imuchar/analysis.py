@@ -153,11 +153,13 @@ def analyse_channel(
 
 
 #: Bytes a sample that a channel in flight holds beyond the log (its contiguous samples and
-#: the passes' blocks, about 1 MB more whatever its length): at 2 million samples 10.1 by
-#: tracemalloc for every estimator but the modified one (25.5: its cumulated phase, kept as
-#: an exact pair), whatever the tau grid.
-_CHANNEL_BYTES_PER_SAMPLE = 12
-_MODIFIED_BYTES_PER_SAMPLE = 28
+#: the passes' blocks, about 1 MB more whatever its length).  tracemalloc sees 10.1 at 2
+#: million samples for every estimator but the modified one (25.5: its cumulated phase, kept
+#: as an exact pair), whatever the tau grid; the resident memory a copy added to a whole run
+#: was more, 15.3 at 14.4 million samples and 16.2 at 86.4 million (summed PSS of the
+#: processes, bench/bench_read.py), and these figures are set above that.
+_CHANNEL_BYTES_PER_SAMPLE = 18
+_MODIFIED_BYTES_PER_SAMPLE = 34
 
 
 def _pieces(work: list[_Job], processes: int, bytes_per_sample: int) -> list[list[_Job]]:
@@ -167,7 +169,7 @@ def _pieces(work: list[_Job], processes: int, bytes_per_sample: int) -> list[lis
     the log's arrays together.
 
     The quarter: the long-log memory target is the arrays, half of them again and 200 MB;
-    this process's own channel in flight takes about a fifth of the arrays (12 of the 64
+    this process's own channel in flight takes about a quarter of the arrays (16 of the 64
     bytes of a sample of six channels and its time), which leaves the copies the rest.
     """
     if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
@@ -175,8 +177,8 @@ def _pieces(work: list[_Job], processes: int, bytes_per_sample: int) -> list[lis
     samples = max((job[1].data.shape[0] for job in work), default=0)
     if samples < forked.MIN_SAMPLES:
         return [work]
-    series = {id(job[1]): job[1] for job in work}.values()
-    arrays = sum(s.data.nbytes + s.time_s.nbytes for s in series)
+    held = {id(a): a for job in work for a in (job[1].data, job[1].time_s)}  # time_s shared
+    arrays = sum(a.nbytes for a in held.values())
     budget = forked.COPY_BUDGET_BYTES + arrays // 4
     affordable = 1 + budget // max(1, bytes_per_sample * samples)
     n = max(1, min(processes, len(work), affordable))
@@ -216,9 +218,10 @@ def analyse_log(
         Channels analysed at once, each run of them in a forked copy of this process
         (:mod:`imuchar.forked`: Linux, no other thread running; elsewhere one by one).  The
         results do not depend on it.  Each copy holds its channel's samples and the passes'
-        blocks, about 10 bytes a sample (25 for the modified deviation): fewer copies are used
-        where they would pass :data:`imuchar.forked.COPY_BUDGET_BYTES` and a quarter of the
-        log's arrays together (two processes for a day at 1 kHz).  An hour at 200 Hz on the 2-core
+        blocks, about 16 bytes a sample (more for the modified deviation): fewer copies are
+        used where they would pass :data:`imuchar.forked.COPY_BUDGET_BYTES` and a quarter of
+        the log's arrays together (two processes for 10 hours at 400 Hz, one for a day at
+        1 kHz).  An hour at 200 Hz on the 2-core
         test machine: 0.18-0.20 s with 2 against 0.25-0.32 s with 1.  (Threads were measured
         slower than one: the many small steps of the fit and intervals share the GIL.)
 

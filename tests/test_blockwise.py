@@ -140,14 +140,14 @@ def test_channels_in_forked_copies_give_what_one_process_gives(
             assert a.curve.upper.tobytes() == b.curve.upper.tobytes()
         assert to_json_text(one) == to_json_text(many)  # every number it reports
     assert len(used) == 1 + 3 and forked._LOST not in used  # the copies' channels were used
-    # 12 bytes a sample in each copy: 120,000 samples need 1.44 MB for one copy; the budget is
+    # 18 bytes a sample in each copy: 120,000 samples need 2.16 MB for one copy; the budget is
     # COPY_BUDGET_BYTES and a quarter of the log's arrays (one series here: 3.84 MB)
     quarter = (log.gyro.data.nbytes + log.gyro.time_s.nbytes) // 4
     assert quarter == 960_000
-    monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 12 * 120_000 - quarter)
-    assert len(_pieces(work, 4, 12)) == 2
-    monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 12 * 120_000 - quarter - 1)
-    assert len(_pieces(work, 4, 12)) == 1
+    monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 18 * 120_000 - quarter)
+    assert len(_pieces(work, 4, 18)) == 2
+    monkeypatch.setattr(forked, "COPY_BUDGET_BYTES", 18 * 120_000 - quarter - 1)
+    assert len(_pieces(work, 4, 18)) == 1
     with pytest.raises(InputError, match="processes must be a whole number, at least 1"):
         analyse_log(log, processes=0)
 
