@@ -11,6 +11,8 @@ Only where a fork is safe: Linux (on macOS the system libraries are not fork-saf
 process with no other Python thread.  numpy's OpenBLAS keeps a pool of threads of its own; it
 stops them in its ``pthread_atfork`` handler, which is why Python's warning about forking a
 multi-threaded process (3.12 and later; it counts the OpenBLAS threads) is silenced here.
+Ctrl-C stops and reaps every copy; a copy whose parent is killed outright finishes its piece,
+finds its pipe closed and exits.
 """
 
 from __future__ import annotations
@@ -35,9 +37,11 @@ import numpy.typing as npt
 
 __all__ = ["COPY_BUDGET_BYTES", "MIN_SAMPLES", "can_fork", "in_parallel", "shared_empty"]
 
-#: What the copies may add to the peak memory together: callers use fewer copies (or none)
-#: where their pieces would need more.  It is the 200 MB over the decoded arrays that the
-#: memory target of a long log allows (1.5 times the arrays plus 200 MB).
+#: What the copies may add to the peak memory together (the analysis adds a quarter of the
+#: log's arrays to it: :func:`imuchar.analysis._pieces`); callers use fewer copies, or none,
+#: where their pieces would need more.  It is the constant term of the memory target of a
+#: long log (1.5 times the decoded arrays plus 200 MB).  A read in parts needs none: its
+#: parts fill slots of arrays made by :func:`shared_empty`.
 COPY_BUDGET_BYTES = 200_000_000
 #: Samples (per channel, or messages to read) below which a copy costs more than it saves:
 #: a fork and the result's way back take a few milliseconds, what 200,000 samples take to

@@ -228,10 +228,6 @@ def _fill(
         advance(batch.position)
 
 
-#: Bytes a message keeps per sensor (three float64) and for its two stamps.
-_SENSOR_BYTES, _STAMP_BYTES = 24, 16
-
-
 def _parts(
     container: Container, processes: int, wanted: tuple[_Wanted, ...]
 ) -> tuple[Container, ...]:
