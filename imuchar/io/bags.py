@@ -319,6 +319,7 @@ def _fill_in_parts(
                     g.log = None  # a part met a non-zero header stamp: no fallback needed
                 store[name] = g
             return
+        del whole, slots, done  # let the shared arrays go before the read in one piece
     for part in parts:
         part.warnings.clear()
     for name, w in infos.items():
