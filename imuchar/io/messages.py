@@ -8,7 +8,9 @@ straight into preallocated arrays and the whole file is never held in memory.  T
 
 from __future__ import annotations
 
-from collections.abc import Collection, Iterator
+import dataclasses
+import itertools
+from collections.abc import Collection, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Literal, Protocol
 
@@ -149,3 +151,26 @@ class Container(Protocol):
         damage).
         """
         ...
+
+
+def even_runs(counts: npt.NDArray[np.int64], n: int) -> list[tuple[int, int]]:
+    """Up to ``n`` consecutive runs ``(start, stop)`` of the rows of ``counts`` (a file's
+    chunks; a column per channel asked for) holding about equal numbers of messages: how
+    :meth:`Container.split` cuts a file; none where nothing is asked for."""
+    weights = np.cumsum(counts.sum(axis=1))
+    if not weights.size or weights[-1] == 0:
+        return []
+    cuts = np.searchsorted(weights, weights[-1] * np.arange(1, n) / n, side="right")
+    edges = sorted({0, *cuts.tolist(), len(weights)})
+    return list(itertools.pairwise(edges))
+
+
+def part_topics(
+    topics: tuple[TopicInfo, ...], owners: Sequence[str], counts: npt.NDArray[np.int64]
+) -> tuple[TopicInfo, ...]:
+    """``topics`` with the counts of one part of the file: ``counts[j]`` messages of the
+    channel whose topic is ``owners[j]``; -1 (unknown) for the topics asked for by none."""
+    per_topic: dict[str, int] = {}
+    for owner, k in zip(owners, counts.tolist(), strict=True):
+        per_topic[owner] = per_topic.get(owner, 0) + int(k)
+    return tuple(dataclasses.replace(t, count=per_topic.get(t.topic, -1)) for t in topics)

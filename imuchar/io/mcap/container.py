@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import copy
-import dataclasses
-import itertools
 import os
 import struct
 from collections.abc import Collection, Iterator
@@ -44,7 +42,7 @@ from imuchar.io.mcap.records import (
     crc32,
 )
 from imuchar.io.mcap.walk import _FileView, _FileWalk
-from imuchar.io.messages import RawBatch, TopicInfo, normalise_type
+from imuchar.io.messages import RawBatch, TopicInfo, even_runs, normalise_type, part_topics
 
 __all__ = ["McapContainer"]
 
@@ -108,24 +106,20 @@ class McapContainer:
         counts = self._indexed_counts(ids)
         if counts is None:
             return (self,)
-        weights = np.cumsum(counts.sum(axis=1))
-        cuts = np.searchsorted(weights, weights[-1] * np.arange(1, n) / n, side="right")
-        edges = sorted({0, *cuts.tolist(), len(summary.chunks)})
+        runs = even_runs(counts, n)
+        if len(runs) < 2:
+            return (self,)
         parts = []
-        for a, b in itertools.pairwise(edges):
+        for a, b in runs:
             part = copy.copy(self)
             start = summary.chunks[a].offset if a else len(MAGIC)
             stop = summary.chunks[b].offset if b < len(summary.chunks) else summary.data_end
             part._range = (start, stop)
             part.size_bytes = stop if start == len(MAGIC) else stop - start
             part.warnings = []
-            mine = dict(zip(ids, counts[a:b].sum(axis=0).tolist(), strict=True))
-            per_topic = {t: sum(k for cid, k in mine.items() if ids[cid] == t) for t in topics}
-            part._topics = tuple(
-                dataclasses.replace(t, count=per_topic.get(t.topic, -1)) for t in self.topics()
-            )
+            part._topics = part_topics(self.topics(), list(ids.values()), counts[a:b].sum(axis=0))
             parts.append(part)
-        return tuple(parts) if len(parts) > 1 else (self,)
+        return tuple(parts)
 
     def _indexed_counts(self, ids: dict[int, str]) -> npt.NDArray[np.int64] | None:
         """Messages of each channel of ``ids`` in each indexed chunk, shape (chunks, channels),

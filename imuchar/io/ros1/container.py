@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import itertools
 import os
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass, replace
@@ -13,7 +12,14 @@ import numpy as np
 
 from imuchar.errors import LogError, LogFormatError
 from imuchar.io.files import require_file
-from imuchar.io.messages import Container, RawBatch, TopicInfo, normalise_type
+from imuchar.io.messages import (
+    Container,
+    RawBatch,
+    TopicInfo,
+    even_runs,
+    normalise_type,
+    part_topics,
+)
 from imuchar.io.ros1.chunks import _decompress, _read_chunk, _Records, _scan
 from imuchar.io.ros1.records import (
     _BAG,
@@ -137,25 +143,20 @@ class Ros1BagContainer:
             return (self,)
         conns = {c: t for t in topics for c in summary.topic_conns.get(t, ())}
         counts = np.array([[info.counts.get(c, 0) for c in conns] for info in infos], np.int64)
-        weights = np.cumsum(counts.sum(axis=1))
-        if not weights.size or weights[-1] == 0:
+        runs = even_runs(counts.reshape(len(infos), len(conns)), n)
+        if len(runs) < 2:
             return (self,)
-        cuts = np.searchsorted(weights, weights[-1] * np.arange(1, n) / n, side="right")
-        edges = sorted({0, *cuts.tolist(), len(infos)})
         parts = []
-        for a, b in itertools.pairwise(edges):
+        for a, b in runs:
             part = copy.copy(self)
             part._part = (a, b)
             part.warnings = []
             start = infos[a].pos if a else 0
             part.size_bytes = (infos[b].pos if b < len(infos) else self._file_bytes) - start
-            mine = dict(zip(conns, counts[a:b].sum(axis=0).tolist(), strict=True))
-            per_topic = {t: sum(k for c, k in mine.items() if conns[c] == t) for t in topics}
-            part._part_topics = tuple(
-                replace(t, count=per_topic.get(t.topic, -1)) for t in summary.topics
-            )
+            owners = list(conns.values())
+            part._part_topics = part_topics(summary.topics, owners, counts[a:b].sum(axis=0))
             parts.append(part)
-        return tuple(parts) if len(parts) > 1 else (self,)
+        return tuple(parts)
 
     def batches(self, topics: Collection[str], *, log_times: bool = True) -> Iterator[RawBatch]:
         """Raw messages of ``topics``, in file order: one batch per chunk and topic.
