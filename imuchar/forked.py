@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
-import itertools
 import mmap
 import os
 import pickle
@@ -54,9 +53,6 @@ _LENGTH = struct.Struct("<q")
 _FAILED = -1  # the copy's one word when its piece failed: this process redoes the piece
 _LOST = object()  # what :func:`_receive` gives for a copy that failed
 _PIPE_BYTES = 1 << 20  # the pipe's buffer (Linux's most for a user: /proc/sys/fs/pipe-max-size)
-#: Results with this many bytes of arrays or more come back through a memory file: its
-#: mapping lives as long as the arrays do (a file descriptor each), so small ones take the pipe.
-_MAP_BYTES = 1 << 20
 
 
 def can_fork() -> bool:
@@ -130,18 +126,16 @@ def shared_empty(shape: int | tuple[int, ...], dtype: npt.DTypeLike) -> npt.NDAr
 
 @dataclass
 class _Copy:
-    """A forked copy: its pid, the read end of its pipe, and the memory file of its arrays."""
+    """A forked copy: its pid and the read end of its pipe."""
 
     pid: int
     pipe: int
-    memory: int | None
 
     def close(self) -> None:
-        """Close its file descriptors (once: a second call does nothing)."""
-        for fd in (self.pipe, self.memory):
-            if fd is not None and fd >= 0:
-                os.close(fd)
-        self.pipe, self.memory = -1, None
+        """Close its pipe (once: a second call does nothing)."""
+        if self.pipe >= 0:
+            os.close(self.pipe)
+        self.pipe = -1
 
 
 @contextlib.contextmanager
@@ -166,10 +160,6 @@ def _start(part: Callable[[], Any], others: list[int]) -> _Copy | None:
         made += [read_fd, write_fd]
         with contextlib.suppress(AttributeError, OSError):  # fewer trips for large results
             fcntl.fcntl(write_fd, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
-        memory = None
-        with contextlib.suppress(AttributeError, OSError):
-            memory = os.memfd_create("imuchar-result")  # the arrays' way back (Linux)
-            made.append(memory)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)  # OpenBLAS: see above
             pid = os.fork()
@@ -180,14 +170,14 @@ def _start(part: Callable[[], Any], others: list[int]) -> _Copy | None:
     if pid == 0:  # the copy: never returns into the caller's frames
         for fd in [read_fd, *others]:
             os.close(fd)
-        _child(part, write_fd, memory)
+        _child(part, write_fd)
     os.close(write_fd)
-    return _Copy(pid, read_fd, memory)
+    return _Copy(pid, read_fd)
 
 
-def _child(work: Callable[[], Any], fd: int, memory: int | None) -> NoReturn:
-    """Run ``work`` and send its result up the pipe, its arrays through ``memory`` (a memory
-    file) where there is one; end the process without cleaning up."""
+def _child(work: Callable[[], Any], fd: int) -> NoReturn:
+    """Run ``work`` and send its result up the pipe (its arrays as raw bytes after the
+    pickle); end the process without cleaning up."""
     status = 1
     try:
         signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C: the parent reports it
@@ -196,22 +186,13 @@ def _child(work: Callable[[], Any], fd: int, memory: int | None) -> NoReturn:
             buffers: list[pickle.PickleBuffer] = []
             head = pickle.dumps(work(), protocol=5, buffer_callback=buffers.append)
             views = [b.raw() for b in buffers]
-            sizes = [v.nbytes for v in views]
-            mapped = memory is not None and sum(sizes) >= _MAP_BYTES
-            if mapped:
-                assert memory is not None
-                os.ftruncate(memory, sum(sizes))
-                with mmap.mmap(memory, sum(sizes)) as out:
-                    for view, at in zip(views, itertools.accumulate([0, *sizes]), strict=False):
-                        out[at : at + view.nbytes] = view
         except BaseException:
             _write_all(fd, _LENGTH.pack(_FAILED))
         else:
-            words = [len(views), int(mapped), *sizes, len(head)]
+            words = [len(views), *(v.nbytes for v in views), len(head)]
             _write_all(fd, b"".join(_LENGTH.pack(w) for w in words) + head)
-            if not mapped:
-                for view in views:
-                    _write_all(fd, view)
+            for view in views:
+                _write_all(fd, view)
             status = 0
     finally:
         os._exit(status)
@@ -246,27 +227,19 @@ def _receive(copy: _Copy) -> Any:
     count = _read_length(fd)
     if count is None or count == _FAILED:
         return _LOST
-    words = [_read_length(fd) for _ in range(count + 2)]
+    words = [_read_length(fd) for _ in range(count + 1)]
     if any(w is None for w in words):
         return _LOST
-    mapped, *sizes, size = (int(w or 0) for w in words)
+    *sizes, size = (int(w or 0) for w in words)
     head = _read_exactly(fd, size)
     if head is None:
         return _LOST
     buffers: list[Any] = []
-    if mapped and copy.memory is not None:
-        try:
-            whole = memoryview(mmap.mmap(copy.memory, sum(sizes)))
-        except (OSError, ValueError):
+    for n in sizes:
+        buffer = _read_exactly(fd, n)
+        if buffer is None:
             return _LOST
-        for at, n in zip(itertools.accumulate([0, *sizes]), sizes, strict=False):
-            buffers.append(whole[at : at + n])
-    else:
-        for n in sizes:
-            buffer = _read_exactly(fd, n)
-            if buffer is None:
-                return _LOST
-            buffers.append(buffer)
+        buffers.append(buffer)
     try:
         return pickle.loads(head, buffers=buffers)
     except Exception:

@@ -22,16 +22,9 @@ def _in_copy() -> bool:
     return os.getpid() != PARENT
 
 
-@pytest.mark.parametrize("memory_file", [True, False], ids=["memfd", "pipe"])
 def test_each_piece_but_the_first_runs_in_a_copy_and_its_arrays_come_back(
-    monkeypatch: pytest.MonkeyPatch, memory_file: bool
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    if not memory_file:  # as where os.memfd_create is missing: the arrays come up the pipe
-
-        def missing(name: str) -> int:
-            raise OSError("no memfd here")
-
-        monkeypatch.setattr(os, "memfd_create", missing)
     reads: list[int] = []
     real_read = forked._read_exactly
 
@@ -60,7 +53,7 @@ def test_each_piece_but_the_first_runs_in_a_copy_and_its_arrays_come_back(
     assert got[2][1] not in (PARENT, pid)
     np.testing.assert_array_equal(got[2][2][0], big[:10])
     np.testing.assert_array_equal(got[2][3]["k"], ints)
-    assert (max(reads) >= big.nbytes) is not memory_file  # the arrays came the way asked
+    assert max(reads) >= big.nbytes  # the arrays came up the pipe, as raw bytes
 
 
 def test_a_piece_that_fails_in_its_copy_is_redone_here() -> None:
