@@ -460,79 +460,28 @@ def _fixed_layout_supported(
 #: :func:`normal_form`, as rosbags' ``generate_msgdef`` (and the ROS tools) write them: a
 #: definition of this form is the standard one without parsing it, which spares loading
 #: rosbags' type stores (0.15 s). ``tests/io/test_decode.py`` checks them against rosbags.
+_IMU_FIELDS = (
+    "std_msgs/Header header",
+    "geometry_msgs/Quaternion orientation",
+    "float64[9] orientation_covariance",
+    "geometry_msgs/Vector3 angular_velocity",
+    "float64[9] angular_velocity_covariance",
+    "geometry_msgs/Vector3 linear_acceleration",
+    "float64[9] linear_acceleration_covariance",
+)
+_STAMPED_FIELDS = ("std_msgs/Header header", "geometry_msgs/Vector3 vector")
+_HEADER = {
+    "cdr": ("MSG: std_msgs/Header", "builtin_interfaces/Time stamp", "string frame_id",
+            "MSG: builtin_interfaces/Time", "int32 sec", "uint32 nanosec"),
+    "ros1": ("MSG: std_msgs/Header", "uint32 seq", "time stamp", "string frame_id"),
+}  # fmt: skip
+_QUATERNION = ("MSG: geometry_msgs/Quaternion", "float64 x", "float64 y", "float64 z", "float64 w")
+_VECTOR3 = ("MSG: geometry_msgs/Vector3", "float64 x", "float64 y", "float64 z")
 STANDARD_DEFINITIONS: dict[tuple[str, str], str] = {
-    ("sensor_msgs/msg/Imu", "cdr"): "\n".join((
-        "std_msgs/Header header",
-        "geometry_msgs/Quaternion orientation",
-        "float64[9] orientation_covariance",
-        "geometry_msgs/Vector3 angular_velocity",
-        "float64[9] angular_velocity_covariance",
-        "geometry_msgs/Vector3 linear_acceleration",
-        "float64[9] linear_acceleration_covariance",
-        "MSG: std_msgs/Header",
-        "builtin_interfaces/Time stamp",
-        "string frame_id",
-        "MSG: builtin_interfaces/Time",
-        "int32 sec",
-        "uint32 nanosec",
-        "MSG: geometry_msgs/Quaternion",
-        "float64 x",
-        "float64 y",
-        "float64 z",
-        "float64 w",
-        "MSG: geometry_msgs/Vector3",
-        "float64 x",
-        "float64 y",
-        "float64 z",
-    )),
-    ("geometry_msgs/msg/Vector3Stamped", "cdr"): "\n".join((
-        "std_msgs/Header header",
-        "geometry_msgs/Vector3 vector",
-        "MSG: std_msgs/Header",
-        "builtin_interfaces/Time stamp",
-        "string frame_id",
-        "MSG: builtin_interfaces/Time",
-        "int32 sec",
-        "uint32 nanosec",
-        "MSG: geometry_msgs/Vector3",
-        "float64 x",
-        "float64 y",
-        "float64 z",
-    )),
-    ("sensor_msgs/msg/Imu", "ros1"): "\n".join((
-        "std_msgs/Header header",
-        "geometry_msgs/Quaternion orientation",
-        "float64[9] orientation_covariance",
-        "geometry_msgs/Vector3 angular_velocity",
-        "float64[9] angular_velocity_covariance",
-        "geometry_msgs/Vector3 linear_acceleration",
-        "float64[9] linear_acceleration_covariance",
-        "MSG: std_msgs/Header",
-        "uint32 seq",
-        "time stamp",
-        "string frame_id",
-        "MSG: geometry_msgs/Quaternion",
-        "float64 x",
-        "float64 y",
-        "float64 z",
-        "float64 w",
-        "MSG: geometry_msgs/Vector3",
-        "float64 x",
-        "float64 y",
-        "float64 z",
-    )),
-    ("geometry_msgs/msg/Vector3Stamped", "ros1"): "\n".join((
-        "std_msgs/Header header",
-        "geometry_msgs/Vector3 vector",
-        "MSG: std_msgs/Header",
-        "uint32 seq",
-        "time stamp",
-        "string frame_id",
-        "MSG: geometry_msgs/Vector3",
-        "float64 x",
-        "float64 y",
-        "float64 z",
-    )),
+    **{(IMU, enc): "\n".join((*_IMU_FIELDS, *head, *_QUATERNION, *_VECTOR3))
+       for enc, head in _HEADER.items()},
+    **{(VECTOR3_STAMPED, enc): "\n".join((*_STAMPED_FIELDS, *head, *_VECTOR3))
+       for enc, head in _HEADER.items()},
 }  # fmt: skip
 
 
