@@ -456,10 +456,7 @@ def _fixed_layout_supported(
     )
 
 
-#: The standard definitions (ROS 2 Humble for CDR, ROS 1 Noetic for ros1) in the normal form of
-#: :func:`normal_form`, as rosbags' ``generate_msgdef`` (and the ROS tools) write them: a
-#: definition of this form is the standard one without parsing it, which spares loading
-#: rosbags' type stores (0.15 s). ``tests/io/test_decode.py`` checks them against rosbags.
+# The parts of the standard definitions below, as rosbags writes them.
 _IMU_FIELDS = (
     "std_msgs/Header header",
     "geometry_msgs/Quaternion orientation",
@@ -477,6 +474,10 @@ _HEADER = {
 }  # fmt: skip
 _QUATERNION = ("MSG: geometry_msgs/Quaternion", "float64 x", "float64 y", "float64 z", "float64 w")
 _VECTOR3 = ("MSG: geometry_msgs/Vector3", "float64 x", "float64 y", "float64 z")
+#: The standard definitions (ROS 2 Humble for CDR, ROS 1 Noetic for ros1) in the normal form of
+#: :func:`normal_form`, as rosbags' ``generate_msgdef`` (and the ROS tools) write them: a
+#: definition of this form is the standard one without parsing it, which spares loading
+#: rosbags' type stores (0.15 s). ``tests/io/test_decode.py`` checks them against rosbags.
 STANDARD_DEFINITIONS: dict[tuple[str, str], str] = {
     **{(IMU, enc): "\n".join((*_IMU_FIELDS, *head, *_QUATERNION, *_VECTOR3))
        for enc, head in _HEADER.items()},
