@@ -1,9 +1,8 @@
-"""Synthetic still logs whose noise follows the IEEE Std 952 model.
+"""The IEEE Std 952 noise model of one sensor and the draws of its five terms.
 
-:func:`simulate` draws the rate samples of a still IMU from a :class:`NoiseModel` per sensor;
-:func:`truth` gives the terms it used, for writing beside a generated file.  The theory (the
-discrete form of each term and why its scale is what it is) lives in the design document; the
-docstrings here say what each function draws.
+:class:`NoiseModel` holds the terms; :func:`_draw` draws a sensor's samples from it (bias and
+noise, no gravity), each term from its own stream of the seed tree.  The theory (the discrete
+form of each term and why its scale is what it is) lives in the design document.
 """
 
 from __future__ import annotations
@@ -19,7 +18,7 @@ import numpy.typing as npt
 import scipy.fft
 
 from imuchar.errors import InputError
-from imuchar.records import ImuLog, LogSource, Sensor, SensorSeries, Timing
+from imuchar.records import Sensor
 from imuchar.units import DEG, HOUR, SQRT_HOUR, STANDARD_GRAVITY
 
 FloatArray = npt.NDArray[np.float64]
@@ -195,9 +194,14 @@ def _root_seed(seed: int | np.random.Generator) -> int:
     return value
 
 
-def _stream(root: int, sensor: Sensor, term: Term) -> np.random.Generator:
-    """The random generator of one (sensor, term): a fixed child of the root seed."""
-    sequence = np.random.SeedSequence(root, spawn_key=(_SENSOR_KEY[sensor], _TERM_KEY[term]))
+def _stream(root: int, sensor: Sensor, term: Term | int) -> np.random.Generator:
+    """The random generator of one (sensor, term): a fixed child of the root seed.
+
+    ``term`` is an IEEE term's key, or an integer key of another random process (the
+    departures use keys from 16 up, which no IEEE term has).
+    """
+    key = term if isinstance(term, int) else _TERM_KEY[term]
+    sequence = np.random.SeedSequence(root, spawn_key=(_SENSOR_KEY[sensor], key))
     return np.random.Generator(np.random.PCG64(sequence))
 
 
@@ -309,145 +313,3 @@ def _draw(
         np.multiply(np.arange(n, dtype=np.float64), model.rate_ramp * dt, out=ramp)
         out += ramp
     return out
-
-
-def simulate(
-    rate_hz: float,
-    duration_s: float,
-    *,
-    gyro: NoiseModel | None = None,
-    accel: NoiseModel | None = None,
-    gravity: bool = True,
-    seed: int | np.random.Generator = 0,
-    t0_s: float = 0.0,
-) -> ImuLog:
-    """Simulate a still, level IMU whose rate samples follow the IEEE Std 952 noise model.
-
-    Parameters
-    ----------
-    rate_hz : float
-        Sample rate, Hz; positive.
-    duration_s : float
-        Record length, s: the log has ``round(rate_hz * duration_s)`` samples (at least 2).
-    gyro, accel : NoiseModel or None
-        The noise of each sensor; ``None`` leaves the sensor out of the log.  At least one is
-        needed.  :data:`CONSUMER_GYRO` and :data:`CONSUMER_ACCEL` are plausible MEMS values.
-    gravity : bool
-        Add +9.80665 m/s^2 on accelerometer z, as a still, level IMU reads.  Default True.
-    seed : int or numpy.random.Generator
-        Root of all randomness; the same seed gives the same log.  Every (sensor, term) has its
-        own stream, so switching one term or sensor off leaves the draws of the others as they
-        were.  A Generator is used once, to draw a root seed.  Default 0.
-    t0_s : float
-        Time of the first sample, s.  Default 0.
-
-    Returns
-    -------
-    ImuLog
-        ``gyro`` (rad/s) and/or ``accel`` (m/s^2), each data of shape (n, 3), float64, with
-        time ``t0_s + k / rate_hz``; source ``LogSource("<simulated>", "simulated",
-        time_source="rate")``.
-
-    Raises
-    ------
-    InputError
-        If both sensors are ``None``, a value is not finite, the rate or duration is not
-        positive, they give fewer than 2 samples, or the seed is negative.
-
-    Notes
-    -----
-    Each term is drawn independently per axis and added (IEEE Std 952-1997, annex C):
-
-    - N: white rate noise of sd ``N sqrt(rate_hz)``.
-    - Q: the first difference of white angle noise of sd Q, divided by the period.
-    - B: flicker noise of two-sided PSD ``B^2 / (2 pi f)`` below the Nyquist frequency, by the
-      fractional-integration filter of Kasdin & Walter (1992, "Discrete simulation of power law
-      noise", Proc. IEEE Frequency Control Symposium), applied by linear FFT convolution.
-    - K: cumulative sum of white steps of sd ``K sqrt(1 / rate_hz)``.
-    - R: ``R (t - t0_s)``.
-
-    Time is O(n log n) for B (one real FFT of length about 2n per axis, and one for the filter)
-    and O(n) for the rest; peak memory is the output plus about eight arrays of n float64 while
-    B is drawn (pocketfft's work space included).
-
-    Examples
-    --------
-    >>> log = simulate(100.0, 60.0, gyro=NoiseModel(random_walk=1e-4), seed=1)
-    >>> log.gyro.data.shape
-    (6000, 3)
-    """
-    n = _sample_count(rate_hz, duration_s)
-    rate = float(rate_hz)
-    start = _real(t0_s, "t0_s")
-    if gyro is None and accel is None:
-        raise InputError(
-            "simulate needs at least one sensor; pass gyro=NoiseModel(...) "
-            "and/or accel=NoiseModel(...)"
-        )
-    for name, model in (("gyro", gyro), ("accel", accel)):
-        if model is not None and not isinstance(model, NoiseModel):
-            raise InputError(f"{name} must be a NoiseModel or None; got {model!r}")
-    root = _root_seed(seed)
-
-    time_s = np.arange(n, dtype=np.float64)
-    time_s /= rate
-    time_s += start
-    time_s.flags.writeable = False  # shared by both sensors
-    timing = Timing(
-        rate_hz=rate,
-        period_s=1.0 / rate,
-        n_samples=n,
-        duration_s=(n - 1) / rate,
-        rate_from="option",
-    )
-    models: dict[Sensor, NoiseModel] = {}
-    if gyro is not None:
-        models["gyro"] = gyro
-    if accel is not None:
-        models["accel"] = accel
-    needs_flicker = any(model.bias_instability > 0.0 for model in models.values())
-    flicker = _flicker_filter(n) if needs_flicker else None
-    outs = {
-        sensor: _draw(model, sensor, n, rate, root, flicker) for sensor, model in models.items()
-    }
-    del flicker
-    if "accel" in outs and gravity:
-        outs["accel"][2] += STANDARD_GRAVITY
-    series = {
-        sensor: SensorSeries(sensor=sensor, time_s=time_s, data=data.T, timing=timing)
-        for sensor, data in outs.items()
-    }
-    return ImuLog(
-        source=LogSource(path="<simulated>", format="simulated", time_source="rate"),
-        gyro=series.get("gyro"),
-        accel=series.get("accel"),
-    )
-
-
-def _sensor_truth(model: NoiseModel) -> dict[str, float | list[float]]:
-    result: dict[str, float | list[float]] = dict(model.terms())
-    result["bias"] = list(model.bias)
-    return result
-
-
-def truth(
-    gyro: NoiseModel | None, accel: NoiseModel | None
-) -> dict[str, dict[str, float | list[float]] | None]:
-    """The true noise terms of a simulation, for writing beside the generated file.
-
-    Parameters
-    ----------
-    gyro, accel : NoiseModel or None
-        The models passed to :func:`simulate`.
-
-    Returns
-    -------
-    dict
-        ``{"gyro": {...}, "accel": {...}}``, each ``{"Q", "N", "B", "K", "R": float, "bias":
-        [x, y, z]}`` in SI (see :class:`NoiseModel` for the units), or ``None`` for a sensor
-        left out.  Plain Python types, ready for :func:`json.dump`.
-    """
-    return {
-        "gyro": None if gyro is None else _sensor_truth(gyro),
-        "accel": None if accel is None else _sensor_truth(accel),
-    }

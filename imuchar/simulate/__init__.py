@@ -1,0 +1,67 @@
+"""Synthetic IMU logs with known noise: the IEEE Std 952 model, and real sensors' departures.
+
+:func:`simulate` draws the rate samples of a still IMU from a :class:`NoiseModel` per sensor,
+optionally with a :class:`Departures` per sensor (low-pass and decimation, tones, output step,
+Gauss-Markov bias, warm-up, temperature-driven bias), a device :class:`TemperatureProfile` and
+:class:`Move` turns between still periods; :func:`truth` gives everything it used, for writing
+beside a generated file.
+
+- :mod:`imuchar.simulate.noise`: the IEEE model and the draws of its terms;
+- :mod:`imuchar.simulate.departures`: the departures' parameters;
+- :mod:`imuchar.simulate.effects`: the departures applied to one sensor;
+- :mod:`imuchar.simulate.core`: :func:`simulate` and :func:`truth`.
+"""
+
+from __future__ import annotations
+
+from imuchar.simulate.core import simulate, truth
+from imuchar.simulate.departures import (
+    Departures,
+    GaussMarkov,
+    LowPass,
+    Move,
+    TemperatureProfile,
+    ThermalBias,
+    Tone,
+    Warmup,
+)
+from imuchar.simulate.noise import _MICRO_G as _MICRO_G
+from imuchar.simulate.noise import _SENSOR_KEY as _SENSOR_KEY
+from imuchar.simulate.noise import _TERM_KEY as _TERM_KEY
+from imuchar.simulate.noise import (
+    CONSUMER_ACCEL,
+    CONSUMER_GYRO,
+    FLICKER_FLOOR,
+    TERMS,
+    FloatArray,
+    NoiseModel,
+    Term,
+)
+from imuchar.simulate.noise import _add_flicker as _add_flicker
+from imuchar.simulate.noise import _draw as _draw
+from imuchar.simulate.noise import _flicker_filter as _flicker_filter
+from imuchar.simulate.noise import _FlickerFilter as _FlickerFilter
+from imuchar.simulate.noise import _real as _real
+from imuchar.simulate.noise import _root_seed as _root_seed
+from imuchar.simulate.noise import _sample_count as _sample_count
+from imuchar.simulate.noise import _stream as _stream
+
+__all__ = [
+    "CONSUMER_ACCEL",
+    "CONSUMER_GYRO",
+    "FLICKER_FLOOR",
+    "TERMS",
+    "Departures",
+    "FloatArray",
+    "GaussMarkov",
+    "LowPass",
+    "Move",
+    "NoiseModel",
+    "TemperatureProfile",
+    "Term",
+    "ThermalBias",
+    "Tone",
+    "Warmup",
+    "simulate",
+    "truth",
+]

@@ -1,0 +1,330 @@
+"""The front of the simulator: :func:`simulate` a log, and its :func:`truth`.
+
+Without departures the samples follow the five-term IEEE Std 952 model exactly (and are the
+same, bit for bit, as before departures existed); with them, each sensor is built as a real
+chip builds its output (:mod:`imuchar.simulate.effects`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from imuchar.errors import InputError
+from imuchar.records import ImuLog, LogSource, Sensor, SensorSeries, Timing
+from imuchar.simulate.departures import (
+    Departures,
+    Move,
+    TemperatureProfile,
+    check_moves,
+    plain,
+    still_periods,
+)
+from imuchar.simulate.effects import draw_departing
+from imuchar.simulate.noise import (
+    FloatArray,
+    NoiseModel,
+    _draw,
+    _flicker_filter,
+    _FlickerFilter,
+    _real,
+    _root_seed,
+    _sample_count,
+)
+from imuchar.units import STANDARD_GRAVITY
+
+
+def _check_departures(
+    rate_hz: float,
+    n: int,
+    gyro: NoiseModel | None,
+    accel: NoiseModel | None,
+    gyro_departures: object,
+    accel_departures: object,
+    temperature: object,
+    moves: Sequence[Move],
+) -> dict[Sensor, Departures]:
+    """Each simulated sensor's departures (empty where none are given), checked."""
+    if temperature is not None and not isinstance(temperature, TemperatureProfile):
+        raise InputError(f"temperature must be a TemperatureProfile or None; got {temperature!r}")
+    result: dict[Sensor, Departures] = {}
+    given: tuple[tuple[Sensor, NoiseModel | None, object], ...] = (
+        ("gyro", gyro, gyro_departures),
+        ("accel", accel, accel_departures),
+    )
+    for sensor, model, chosen in given:
+        if chosen is not None and not isinstance(chosen, Departures):
+            raise InputError(f"{sensor}_departures must be Departures or None; got {chosen!r}")
+        if model is None:
+            if chosen is not None and chosen.active:
+                raise InputError(
+                    f"{sensor}_departures given but no {sensor} is simulated; pass "
+                    f"{sensor}=NoiseModel(...) too"
+                )
+            continue
+        departures = chosen if chosen is not None else Departures()
+        lowpass = departures.lowpass
+        if lowpass is not None and lowpass.cutoff_hz >= lowpass.oversample * rate_hz / 2.0:
+            raise InputError(
+                f"{sensor} low-pass at {lowpass.cutoff_hz:g} Hz is not below the Nyquist "
+                f"frequency of its rate ({lowpass.oversample} x {rate_hz:g} Hz / 2); lower "
+                "the cut-off or raise the oversampling"
+            )
+        if departures.thermal is not None and temperature is None:
+            raise InputError(
+                f"{sensor} has a temperature-driven bias but no temperature is given; pass "
+                "temperature=TemperatureProfile(...)"
+            )
+        result[sensor] = departures
+    last_s = (n - 1) / rate_hz
+    for move in moves:
+        if move.start_s > last_s:
+            raise InputError(
+                f"a move starts at {move.start_s:g} s, after the last sample ({last_s:g} s); "
+                "move it into the record or lengthen the record"
+            )
+    return result
+
+
+def _draw_real(
+    models: dict[Sensor, NoiseModel],
+    departures: dict[Sensor, Departures],
+    n: int,
+    rate_hz: float,
+    root: int,
+    temperature: TemperatureProfile | None,
+    moves: tuple[Move, ...],
+    gravity: bool,
+) -> dict[Sensor, FloatArray]:
+    """Every sensor through the departures path; the flicker filter shared by length."""
+    filters: dict[int, _FlickerFilter] = {}
+
+    def flicker_for(model: NoiseModel) -> Callable[[int], _FlickerFilter | None]:
+        def get(length: int) -> _FlickerFilter | None:
+            if model.bias_instability == 0.0:
+                return None
+            if length not in filters:
+                filters[length] = _flicker_filter(length)
+            return filters[length]
+
+        return get
+
+    outs = {
+        sensor: draw_departing(
+            model,
+            departures[sensor],
+            sensor,
+            n,
+            rate_hz,
+            root,
+            flicker_for(model),
+            temperature,
+            moves,
+            gravity,
+        )
+        for sensor, model in models.items()
+    }
+    filters.clear()
+    return outs
+
+
+def simulate(
+    rate_hz: float,
+    duration_s: float,
+    *,
+    gyro: NoiseModel | None = None,
+    accel: NoiseModel | None = None,
+    gravity: bool = True,
+    seed: int | np.random.Generator = 0,
+    t0_s: float = 0.0,
+    gyro_departures: Departures | None = None,
+    accel_departures: Departures | None = None,
+    temperature: TemperatureProfile | None = None,
+    moves: Sequence[Move] = (),
+) -> ImuLog:
+    """Simulate a still, level IMU whose rate samples follow the IEEE Std 952 noise model,
+    optionally with the departures of a real sensor.
+
+    Parameters
+    ----------
+    rate_hz : float
+        Sample rate, Hz; positive.
+    duration_s : float
+        Record length, s: the log has ``round(rate_hz * duration_s)`` samples (at least 2).
+    gyro, accel : NoiseModel or None
+        The noise of each sensor; ``None`` leaves the sensor out of the log.  At least one is
+        needed.  :data:`CONSUMER_GYRO` and :data:`CONSUMER_ACCEL` are plausible MEMS values.
+    gravity : bool
+        Add +9.80665 m/s^2 on accelerometer z, as a still, level IMU reads.  Default True.
+    seed : int or numpy.random.Generator
+        Root of all randomness; the same seed gives the same log.  Every (sensor, term) has its
+        own stream, so switching one term or sensor off leaves the draws of the others as they
+        were.  A Generator is used once, to draw a root seed.  Default 0.
+    t0_s : float
+        Time of the first sample, s.  Default 0.
+    gyro_departures, accel_departures : Departures or None
+        What each real sensor does beyond the IEEE model (low-pass and decimation, tones,
+        output step, Gauss-Markov bias, warm-up, temperature-driven bias).  Default none.
+    temperature : TemperatureProfile or None
+        The device's temperature, which a :class:`ThermalBias` needs.  Default none.  The
+        record has no field for it: ``temperature.degc(log.gyro.time_s - t0_s)`` gives the
+        series, and :func:`truth` records the profile.
+    moves : sequence of Move
+        Turns of the whole IMU between still periods, in time order: the gyroscope reads the
+        rate of each turn, the accelerometer gravity in the turned axes.  Default none.
+
+    Returns
+    -------
+    ImuLog
+        ``gyro`` (rad/s) and/or ``accel`` (m/s^2), each data of shape (n, 3), float64, with
+        time ``t0_s + k / rate_hz``; source ``LogSource("<simulated>", "simulated",
+        time_source="rate")``.
+
+    Raises
+    ------
+    InputError
+        If both sensors are ``None``, a value is not finite, the rate or duration is not
+        positive, they give fewer than 2 samples, or the seed is negative; if departures are
+        given for a sensor left out, a low-pass is not below its Nyquist frequency, a
+        :class:`ThermalBias` has no ``temperature``, or a move starts after the last sample.
+
+    Notes
+    -----
+    Each term is drawn independently per axis and added (IEEE Std 952-1997, annex C):
+
+    - N: white rate noise of sd ``N sqrt(rate_hz)``.
+    - Q: the first difference of white angle noise of sd Q, divided by the period.
+    - B: flicker noise of two-sided PSD ``B^2 / (2 pi f)`` below the Nyquist frequency, by the
+      fractional-integration filter of Kasdin & Walter (1992, "Discrete simulation of power law
+      noise", Proc. IEEE Frequency Control Symposium), applied by linear FFT convolution.
+    - K: cumulative sum of white steps of sd ``K sqrt(1 / rate_hz)``.
+    - R: ``R (t - t0_s)``.
+
+    A sensor with departures (or any sensor, when there are moves) is drawn in the order of
+    :class:`Departures`: the IEEE terms above at the internal rate, the additive departures,
+    motion and gravity, then the low-pass and decimation, then the step.  The Gauss-Markov
+    processes have streams of their own, so the IEEE draws of a sensor that does not
+    decimate are the same with and without departures.
+
+    Time is O(n log n) for B (one real FFT of length about 2n per axis, and one for the filter)
+    and O(n) for the rest; peak memory is the output plus about eight arrays of n float64 while
+    B is drawn (pocketfft's work space included).
+
+    Examples
+    --------
+    >>> log = simulate(100.0, 60.0, gyro=NoiseModel(random_walk=1e-4), seed=1)
+    >>> log.gyro.data.shape
+    (6000, 3)
+    """
+    n = _sample_count(rate_hz, duration_s)
+    rate = float(rate_hz)
+    start = _real(t0_s, "t0_s")
+    if gyro is None and accel is None:
+        raise InputError(
+            "simulate needs at least one sensor; pass gyro=NoiseModel(...) "
+            "and/or accel=NoiseModel(...)"
+        )
+    for name, model in (("gyro", gyro), ("accel", accel)):
+        if model is not None and not isinstance(model, NoiseModel):
+            raise InputError(f"{name} must be a NoiseModel or None; got {model!r}")
+    root = _root_seed(seed)
+    chosen_moves = check_moves(moves)
+    departures = _check_departures(
+        rate, n, gyro, accel, gyro_departures, accel_departures, temperature, chosen_moves
+    )
+
+    time_s = np.arange(n, dtype=np.float64)
+    time_s /= rate
+    time_s += start
+    time_s.flags.writeable = False  # shared by both sensors
+    timing = Timing(
+        rate_hz=rate,
+        period_s=1.0 / rate,
+        n_samples=n,
+        duration_s=(n - 1) / rate,
+        rate_from="option",
+    )
+    models: dict[Sensor, NoiseModel] = {}
+    if gyro is not None:
+        models["gyro"] = gyro
+    if accel is not None:
+        models["accel"] = accel
+    if not chosen_moves and not any(d.active for d in departures.values()):
+        needs_flicker = any(model.bias_instability > 0.0 for model in models.values())
+        flicker = _flicker_filter(n) if needs_flicker else None
+        outs = {
+            sensor: _draw(model, sensor, n, rate, root, flicker) for sensor, model in models.items()
+        }
+        del flicker
+        if "accel" in outs and gravity:
+            outs["accel"][2] += STANDARD_GRAVITY
+    else:
+        outs = _draw_real(models, departures, n, rate, root, temperature, chosen_moves, gravity)
+    series = {
+        sensor: SensorSeries(sensor=sensor, time_s=time_s, data=data.T, timing=timing)
+        for sensor, data in outs.items()
+    }
+    return ImuLog(
+        source=LogSource(path="<simulated>", format="simulated", time_source="rate"),
+        gyro=series.get("gyro"),
+        accel=series.get("accel"),
+    )
+
+
+def _sensor_truth(model: NoiseModel, departures: Departures | None) -> dict[str, Any]:
+    result: dict[str, Any] = dict(model.terms())
+    result["bias"] = list(model.bias)
+    if departures is not None and departures.active:
+        result["departures"] = plain(departures)
+    return result
+
+
+def truth(
+    gyro: NoiseModel | None,
+    accel: NoiseModel | None,
+    *,
+    gyro_departures: Departures | None = None,
+    accel_departures: Departures | None = None,
+    temperature: TemperatureProfile | None = None,
+    moves: Sequence[Move] = (),
+) -> dict[str, Any]:
+    """The true noise terms (and departures) of a simulation, for writing beside the file.
+
+    Parameters
+    ----------
+    gyro, accel : NoiseModel or None
+        The models passed to :func:`simulate`.
+    gyro_departures, accel_departures, temperature, moves
+        The departures passed to :func:`simulate`, if any.
+
+    Returns
+    -------
+    dict
+        ``{"gyro": {...}, "accel": {...}}``, each ``{"Q", "N", "B", "K", "R": float, "bias":
+        [x, y, z]}`` in SI (see :class:`NoiseModel` for the units), or ``None`` for a sensor
+        left out.  A sensor with departures also has ``"departures"``: the fields of its
+        :class:`Departures` (``"lowpass"``: ``{"cutoff_hz", "order", "oversample"}`` or None,
+        ``"tones"``: ``[{"frequency_hz", "amplitude": [x, y, z], "phase_rad"}]``, ``"lsb"``,
+        ``"gauss_markov"``: ``[{"sigma", "tau_s"}]``, ``"warmup"``: ``{"amplitude", "tau_s"}``
+        or None, ``"thermal"``: ``{"linear", "quadratic", "reference_degc"}`` or None).  With
+        a temperature, ``"temperature"``: ``{"knots": [[time_s, degC], ...],
+        "sine_amplitude_degc", "sine_period_s", "sine_phase_rad"}``.  With moves, ``"moves"``:
+        ``[{"start_s", "duration_s", "rotation_rad": [x, y, z]}]`` and ``"still_periods"``:
+        ``[{"start_s", "end_s" (None for the last), "up_body": [x, y, z]}]``, the up direction
+        in body axes in each (a still accelerometer reads gravity times it).  Plain Python
+        types, ready for :func:`json.dump`; keys without a departure are left out, so the
+        truth of a plain IEEE simulation is as it always was.
+    """
+    result: dict[str, Any] = {
+        "gyro": None if gyro is None else _sensor_truth(gyro, gyro_departures),
+        "accel": None if accel is None else _sensor_truth(accel, accel_departures),
+    }
+    if temperature is not None:
+        result["temperature"] = plain(temperature)
+    chosen = check_moves(moves)
+    if chosen:
+        result["moves"] = plain(chosen)
+        result["still_periods"] = still_periods(chosen)
+    return result
