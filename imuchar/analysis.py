@@ -112,6 +112,7 @@ def analyse_channel(
     confidence: float,
     gaps: GapPolicy = "segments",
     outliers: OutlierPolicy = "keep",
+    fit_taus: tuple[float | None, float | None] | None = None,
 ) -> ChannelAnalysis:
     """Curve and terms of one column of ``series`` (gaps and spikes handled as asked)."""
     y = np.ascontiguousarray(series.data[:, axis])  # one copy, then every pass is unit-stride
@@ -145,7 +146,7 @@ def analyse_channel(
             y, rate, taus=taus, estimator="overlapping", confidence=confidence,
             segments=segments,
         )  # fmt: skip
-    fit = fit_noise(fitted_curve, method=method)
+    fit = fit_noise(fitted_curve, method=method, fit_taus=fit_taus)
     return ChannelAnalysis(
         name, series.sensor, series.unit, mean, curve, fit, spikes,
         outliers == "remove" and spikes.index.size > 0, clipped,
@@ -196,6 +197,7 @@ def analyse_log(
     gaps: GapPolicy = "segments",
     outliers: OutlierPolicy = "keep",
     processes: int = 1,
+    fit_taus: tuple[float | None, float | None] | None = None,
 ) -> LogAnalysis:
     """Allan curve and IEEE 952 terms of every axis of every sensor in ``log``.
 
@@ -214,6 +216,9 @@ def analyse_log(
     outliers : {"keep", "remove"}
         Single-sample spikes (:func:`imuchar.checks.find_spikes`) are always reported;
         ``"remove"`` replaces each by the mean of its neighbours first.
+    fit_taus : (float or None, float or None), optional
+        The taus to fit the terms on, s (see :func:`imuchar.fit_noise`); by default all but
+        the leading taus a band limit distorts.
     processes : int
         Channels analysed at once, each run of them in a forked copy of this process
         (:mod:`imuchar.forked`: Linux, no other thread running; elsewhere one by one).  The
@@ -241,7 +246,7 @@ def analyse_log(
     def one(job: _Job) -> ChannelAnalysis:
         return analyse_channel(
             *job, estimator=estimator, taus=taus, method=method, confidence=confidence,
-            gaps=gaps, outliers=outliers,
+            gaps=gaps, outliers=outliers, fit_taus=fit_taus,
         )  # fmt: skip
 
     def run(piece: list[_Job]) -> Callable[[], list[ChannelAnalysis]]:
@@ -290,6 +295,7 @@ def analyse_log(
     if dropped.size:
         shown = ", ".join(f"{t:g}" for t in dropped[:8])
         warnings.append(f"taus {shown} s do not fit the record and were dropped")
+    warnings += fit_warnings(channels)
     for sensor in SENSORS:
         chans = [c for c in channels if c.sensor == sensor]
         for term in ("N", "B", "K"):
@@ -300,6 +306,30 @@ def analyse_log(
                     continue  # said above
                 warnings.append(f"{term} not resolved on {', '.join(missing)}: {reason}")
     return LogAnalysis(log, tuple(channels), estimator, method, tuple(warnings), gaps)
+
+
+def fit_warnings(channels: list[ChannelAnalysis]) -> list[str]:
+    """What the fit range and the goodness of fit say about each channel, grouped."""
+    out: list[str] = []
+    bands: dict[float, list[str]] = {}
+    for ch in channels:
+        r = ch.fit.fit_range
+        if r is not None and r.band_limit_tau_s is not None:
+            bands.setdefault(r.band_limit_tau_s, []).append(ch.name)
+    for tau, names in bands.items():
+        out.append(
+            f"{', '.join(names)}: the curve lies below the white-noise line at taus under "
+            f"{tau:.3g} s (a band limit: the sensor's internal filter), so the terms are "
+            f"fitted from {tau:.3g} s; --fit-taus MIN:MAX sets the range"
+        )
+    for ch in channels:
+        g = ch.fit.goodness
+        if g is not None and g.misfit:
+            out.append(
+                f"{ch.name}: {g.describe()}; its sigmas are inflated {g.sigma_inflation:.2g}x "
+                "and the terms are approximate (see the plot's residuals)"
+            )
+    return out
 
 
 def _plural(n: int, word: str) -> str:

@@ -82,7 +82,36 @@ def _channel_json(ch: ChannelAnalysis) -> dict[str, Any]:
             if not fit[k].resolved
         },
         "fit_estimator": fit.curve.estimator,
+        "model": _list(fit.model(ch.curve.tau_s)) if fit.goodness is not None else None,
+        "fit": _fit_json(ch),
     }
+
+
+def _fit_json(ch: ChannelAnalysis) -> dict[str, Any]:
+    """The fit range and the goodness of fit of one channel."""
+    fit = ch.fit
+    r, g = fit.fit_range, fit.goodness
+    out: dict[str, Any] = {
+        "tau_min_s": None if r is None else r.tau_min_s,
+        "tau_max_s": None if r is None else r.tau_max_s,
+        "range_from": None if r is None else r.source,
+        "band_limit_tau_s": None if r is None else _num(r.band_limit_tau_s),
+        "allan_floor": _num(fit.floor),
+        "allan_floor_tau_s": _num(fit.floor_tau_s),
+    }
+    if g is not None:
+        out["goodness"] = {
+            "tau_s": _list(g.tau_s),
+            "z": _list(g.z),
+            "chi2": _num(g.chi2),
+            "dof": g.dof,
+            "reduced_chi2": _num(g.reduced),
+            "worst_ratio": _num(g.worst_ratio),
+            "misfit": g.misfit,
+            "off_tau_s": None if g.off_tau_s is None else list(g.off_tau_s),
+            "sigma_inflation": _num(g.sigma_inflation),
+        }
+    return out
 
 
 def to_json(analysis: LogAnalysis) -> dict[str, Any]:
@@ -118,14 +147,22 @@ def to_json_text(analysis: LogAnalysis) -> str:
 
 
 def curves_csv(analysis: LogAnalysis) -> str:
-    """The curves as long-form CSV: channel, tau_s, adev, lower, upper, edf, n_terms, alpha."""
-    lines = ["channel,sensor,unit,tau_s,adev,lower,upper,edf,n_terms,noise_alpha"]
+    """The curves as long-form CSV: channel, tau_s, adev, lower, upper, edf, n_terms, alpha,
+    the fitted model's deviation (empty without a fit) and whether the tau is in the fit range."""
+    lines = ["channel,sensor,unit,tau_s,adev,lower,upper,edf,n_terms,noise_alpha,model,in_fit"]
     for ch in analysis.channels:
         c = ch.curve
+        r = ch.fit.fit_range
+        model = ch.fit.model(c.tau_s) if ch.fit.goodness is not None else None
         for i in range(c.tau_s.size):
+            fitted = r is not None and r.tau_min_s * (1 - 1e-9) <= c.tau_s[i] <= r.tau_max_s * (
+                1 + 1e-9
+            )
+            shown = "" if model is None else f"{model[i]:.10g}"
             lines.append(
                 f"{ch.name},{ch.sensor},{ch.unit},{c.tau_s[i]:.10g},{c.deviation[i]:.10g},"
-                f"{c.lower[i]:.10g},{c.upper[i]:.10g},{c.edf[i]:.6g},{c.n_terms[i]},{c.alpha[i]}"
+                f"{c.lower[i]:.10g},{c.upper[i]:.10g},{c.edf[i]:.6g},{c.n_terms[i]},{c.alpha[i]},"
+                f"{shown},{int(fitted)}"
             )
     return "\n".join(lines) + "\n"
 
@@ -226,6 +263,12 @@ def format_table(analysis: LogAnalysis) -> str:
     for ch in analysis.channels:
         out.append("")
         out.append(f"{ch.name}  (mean {ch.mean:.6g} {ch.unit})")
+        r, g = ch.fit.fit_range, ch.fit.goodness
+        if r is not None and (r.source == "user" or r.band_limit_tau_s is not None):
+            why = "as given" if r.source == "user" else "below it a band limit"
+            out[-1] += f", fitted on {r.tau_min_s:.3g}-{r.tau_max_s:.3g} s ({why})"
+        if g is not None and g.misfit:
+            out[-1] += f"  MISFIT: sigmas x{g.sigma_inflation:.2g}"
         if ch.curve.tau_s.size != ch0.tau_s.size or ch.curve.rate_hz != ch0.rate_hz:
             out[-1] += (
                 f", {ch.curve.tau_s.size} taus {ch.curve.tau_s[0]:.3g}-{ch.curve.tau_s[-1]:.3g} s"
@@ -249,7 +292,7 @@ def format_table(analysis: LogAnalysis) -> str:
             if k == "B":
                 if ch.fit.floor is not None and ch.fit.floor_tau_s is not None:
                     line += (
-                        f"   floor {ch.fit.floor * ds.per_si:.4g} {ds.label} "
+                        f"   Allan floor {ch.fit.floor * ds.per_si:.4g} {ds.label} "
                         f"at {ch.fit.floor_tau_s:.3g} s"
                     )
                 else:

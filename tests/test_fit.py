@@ -131,7 +131,7 @@ def _nnls_by_enumeration(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def test_nnls_equals_enumeration_and_scipy() -> None:
     from scipy.optimize import nnls
 
-    from imuchar.fit import _nnls
+    from imuchar.fit.nnls import nnls as _nnls
 
     rng = np.random.default_rng(9)
     supports = set()

@@ -42,6 +42,33 @@ def parse_taus(text: str) -> Any:
     return values
 
 
+def parse_fit_taus(
+    ctx: click.Context, param: click.Parameter, text: str | None
+) -> tuple[float | None, float | None] | None:
+    """``MIN:MAX`` in seconds, either end may be left out (``0.2:``, ``:100``)."""
+    if text is None:
+        return None
+    parts = text.replace(" ", "").split(":")
+    if len(parts) != 2:
+        raise click.BadParameter(f"{text!r}: give MIN:MAX in seconds, such as 0.2:1000 or 0.2:")
+    ends: list[float | None] = []
+    for part in parts:
+        part = part.removesuffix("s")
+        try:
+            value = float(part) if part else None
+        except ValueError:
+            raise click.BadParameter(
+                f"{text!r}: {part!r} is not a number of seconds; give MIN:MAX such as 0.2:1000"
+            ) from None
+        if value is not None and not (value > 0 and value < float("inf")):
+            raise click.BadParameter(f"{text!r}: taus must be positive seconds")
+        ends.append(value)
+    lo, hi = ends
+    if lo is not None and hi is not None and lo >= hi:
+        raise click.BadParameter(f"{text!r}: MIN must be below MAX")
+    return lo, hi
+
+
 @click.command()
 @click.argument("logs", nargs=-1, required=True, type=click.Path(dir_okay=True, path_type=str))
 @reader_options
@@ -66,6 +93,13 @@ def parse_taus(text: str) -> Any:
     default="lsq",
     show_default=True,
     help="Noise terms by weighted least squares of the IEEE 952 model, or by its slopes.",
+)
+@click.option(
+    "--fit-taus",
+    callback=parse_fit_taus,
+    metavar="MIN:MAX",
+    help="Fit the noise terms on these taus only, s (either end open: 0.2: or :100). "
+    "Default: every tau but the short ones a band limit (the sensor's filter) distorts.",
 )
 @click.option(
     "--confidence",
@@ -115,6 +149,7 @@ def allan(
     estimator: str,
     taus_text: str,
     method: str,
+    fit_taus: tuple[float | None, float | None] | None,
     confidence: float,
     gaps: str,
     outliers: str,
@@ -140,7 +175,7 @@ def allan(
     check_outputs(paths, {**outputs, "--kalibr": kalibr_path})
     options = {
         "estimator": estimator, "taus": parse_taus(taus_text), "method": method,
-        "confidence": confidence, "gaps": gaps, "outliers": outliers,
+        "confidence": confidence, "gaps": gaps, "outliers": outliers, "fit_taus": fit_taus,
     }  # fmt: skip
     if len(paths) > 1 or paths != list(logs):
         if kalibr_path:

@@ -22,6 +22,8 @@ import numpy.typing as npt
 from imuchar.allan.chi2 import chi2_quantile
 from imuchar.allan.deviation import AllanDeviation
 from imuchar.errors import InputError
+from imuchar.fit.goodness import FitRange, Goodness, assess, below_extrapolation, subset
+from imuchar.fit.nnls import nnls
 
 Method = Literal["lsq", "slopes"]
 METHODS: tuple[Method, ...] = ("lsq", "slopes")
@@ -116,6 +118,10 @@ class NoiseFit:
         Tau of the minimum, s.
     curve : AllanDeviation
         The curve the terms were read from.
+    fit_range : FitRange or None
+        The taus fitted (None for a curve that could not be fitted).
+    goodness : Goodness or None
+        How well the model describes the curve over the fit range (lsq only).
     """
 
     method: Method
@@ -123,6 +129,13 @@ class NoiseFit:
     floor: float | None
     floor_tau_s: float | None
     curve: AllanDeviation = field(repr=False)
+    fit_range: FitRange | None = None
+    goodness: Goodness | None = None
+
+    @property
+    def misfit(self) -> bool:
+        """Whether the model misses the curve beyond chance over the fit range."""
+        return self.goodness is not None and self.goodness.misfit
 
     def __getitem__(self, name: str) -> NoiseTerm:
         return self.terms[name]
@@ -148,13 +161,14 @@ def fit_noise(
     method: Method = "lsq",
     min_share: float = 0.3,
     min_significance: float = 2.0,
+    fit_taus: tuple[float | None, float | None] | None = None,
 ) -> NoiseFit:
     """Fit the IEEE Std 952 terms to an Allan deviation curve.
 
     Parameters
     ----------
     result : AllanDeviation
-        An overlapping, non-overlapping or total deviation of rate samples.
+        An overlapping or non-overlapping deviation of rate samples.
     method : {"lsq", "slopes"}
         ``"lsq"``: weighted non-negative least squares of the five-term Allan variance model
         on the points of the curve at least an octave apart,
@@ -166,6 +180,9 @@ def fit_noise(
         at some tau of the curve.
     min_significance : float
         lsq: and only if its squared value is at least this many standard errors above zero.
+    fit_taus : (float or None, float or None), optional
+        The taus to fit, s (either end open).  By default every tau but the leading ones
+        that a band limit (the sensor's internal filter) puts below the white-noise line.
 
     Returns
     -------
@@ -174,15 +191,19 @@ def fit_noise(
     Raises
     ------
     InputError
-        For an estimator that the model does not describe, or an unknown method.  A curve of
-        one tau, or of a constant channel, gives five unresolved terms with the reason.
+        For an estimator that the model does not describe, an unknown method, or a
+        ``fit_taus`` that holds fewer than two taus of the curve.  A curve of one tau, or of
+        a constant channel, gives five unresolved terms with the reason.
 
     Notes
     -----
     The least-squares covariance treats the points as independent.  Overlapping estimates at
-    neighbouring taus are correlated, so the covariance is inflated by the number of points per
-    octave of tau (1 on an octave grid).  A term that the record is too short to show is
-    reported with ``value=None``, the reason, and the largest value the curve allows.
+    neighbouring taus are correlated, so the covariance is inflated by
+    :data:`CORRELATION_INFLATION`, measured by simulate-then-recover.  When the model misses
+    the curve beyond chance (:mod:`imuchar.fit.goodness`), the sigmas are inflated again by the
+    square root of the reduced chi-squared and the fit is flagged.  A term that the record is
+    too short to show is reported with ``value=None``, the reason, and the largest value the
+    points of the fit range allow.
     """
     if result.estimator not in FITTABLE:
         raise InputError(
@@ -199,16 +220,137 @@ def fit_noise(
         unusable = f"the curve has a single tau ({result.tau_s[0]:.3g} s); use more taus"
     if unusable is not None:
         terms = {k: NoiseTerm(k, None, reason=unusable) for k in TERM_NAMES}
-    elif method == "slopes":
-        terms = _slopes(result)
+        return NoiseFit(method, terms, floor, floor_tau, result)
+    span = _user_span(result, fit_taus)
+    if method == "slopes":
+        chosen = result if span is None else subset(result, span)
+        fit_range = FitRange(float(chosen.tau_s[0]), float(chosen.tau_s[-1]),
+                             "auto" if span is None else "user")  # fmt: skip
+        terms = _slopes(chosen)
+        return NoiseFit(method, terms, floor, floor_tau, result, fit_range)
+    thin = _thinned(result if span is None else subset(result, span))
+    if span is None:
+        start, terms, sd = _band_limited_start(thin, min_share, min_significance)
     else:
-        terms = _lsq(_thinned(result), min_share, min_significance)
-        bounds = _upper_bounds(result)  # from every point, not only the thinned ones
+        start = 0
+        terms, sd = _lsq(thin, min_share, min_significance)
+    fitted = subset(thin, np.arange(start, thin.tau_s.size))
+    band = float(fitted.tau_s[0]) if start > 0 else None
+    fit_range = FitRange(float(fitted.tau_s[0]), float(fitted.tau_s[-1]),
+                         "auto" if span is None else "user", band)  # fmt: skip
+    model = _basis(fitted.tau_s) @ np.array([(terms[k].value or 0.0) ** 2 for k in TERM_NAMES])
+    goodness = assess(fitted, model, sum(t.resolved for t in terms.values()), sd)
+    if goodness.misfit:
         terms = {
-            k: (t if t.resolved else replace(t, upper_bound=float(bounds[i])))
-            for i, (k, t) in enumerate(terms.items())
+            k: t if t.sigma is None else replace(t, sigma=t.sigma * goodness.sigma_inflation)
+            for k, t in terms.items()
         }
-    return NoiseFit(method, terms, floor, floor_tau, result)
+    terms = _consistent_b(terms, floor, floor_tau, result)
+    b = terms["B"]
+    if not b.resolved and floor_tau is not None and (b.reason or "").startswith("no "):
+        reason = (
+            f"the curve's minimum (at {floor_tau:.3g} s) is where the lines of the other terms "
+            "meet, not a flat (bias instability) region of its own"
+        )
+        terms = {**terms, "B": replace(b, reason=reason)}
+    # Bounds from the points of the fit range only: a band-limited point lies below the
+    # white-noise line and would bound N below its true value.
+    in_range = (result.tau_s >= fit_range.tau_min_s * (1 - 1e-9)) & (
+        result.tau_s <= fit_range.tau_max_s * (1 + 1e-9)
+    )
+    bounds = _upper_bounds(subset(result, np.flatnonzero(in_range)))
+    terms = {
+        k: (t if t.resolved else replace(t, upper_bound=float(bounds[i])))
+        for i, (k, t) in enumerate(terms.items())
+    }
+    return NoiseFit(method, terms, floor, floor_tau, result, fit_range, goodness)
+
+
+def _user_span(
+    result: AllanDeviation, fit_taus: tuple[float | None, float | None] | None
+) -> npt.NDArray[np.int64] | None:
+    """Indices of the taus within ``fit_taus``, or None for the automatic range."""
+    if fit_taus is None:
+        return None
+    lo, hi = fit_taus
+    lo_s = 0.0 if lo is None else float(lo)
+    hi_s = math.inf if hi is None else float(hi)
+    keep = np.flatnonzero((result.tau_s >= lo_s * (1 - 1e-9)) & (result.tau_s <= hi_s * (1 + 1e-9)))
+    if keep.size < 2:
+        raise InputError(
+            f"the fit range {lo_s:g}-{hi_s:g} s holds {keep.size} of the curve's taus "
+            f"({result.tau_s[0]:.3g}-{result.tau_s[-1]:.3g} s); give a range with at least two"
+        )
+    return keep
+
+
+#: At most this share of the octave points may be left out as band-limited, and at least
+#: this many points stay in the fit.
+_MAX_BAND_SHARE = 0.5
+_MIN_FIT_POINTS = 5
+
+
+def _band_limited_start(
+    thin: AllanDeviation, min_share: float, min_significance: float
+) -> tuple[int, dict[str, NoiseTerm], npt.NDArray[np.float64]]:
+    """The first point of the fit: past the leading points that lie below the model fitted to
+    the points after them (:func:`imuchar.fit.goodness.below_extrapolation`), and the fit
+    from there."""
+    n = thin.tau_s.size
+    limit = min(int(n * _MAX_BAND_SHARE), n - _MIN_FIT_POINTS)
+    start = 0
+    terms, sd = _lsq(thin, min_share, min_significance)
+    while start < limit:
+        rest = subset(thin, np.arange(start + 1, n))
+        rest_terms, rest_sd = _lsq(rest, min_share, min_significance)
+        parts = _basis(thin.tau_s[start : start + 1])[0] * np.array(
+            [(rest_terms[k].value or 0.0) ** 2 for k in TERM_NAMES]
+        )
+        model = float(parts.sum())
+        # The relative standard error of that prediction (each term's variance share times
+        # its own relative error, 2 sigma / value; correlations ignored).
+        rel = [
+            2.0 * (t.sigma or 0.0) / t.value * parts[i] / model
+            for i, t in enumerate(rest_terms.values())
+            if t.value and model > 0
+        ]
+        if not below_extrapolation(
+            float(thin.variance[start]), model, float(thin.edf[start]), math.hypot(*rel)
+        ):
+            break
+        start += 1
+        terms, sd = rest_terms, rest_sd
+    return start, terms, sd
+
+
+def _consistent_b(
+    terms: dict[str, NoiseTerm],
+    floor: float | None,
+    floor_tau: float | None,
+    result: AllanDeviation,
+) -> dict[str, NoiseTerm]:
+    """B unresolved where its floor, 0.664 B, would stand above the curve's measured floor.
+
+    The model's value at any tau is at least 0.664 B, so such a B puts the model above the
+    curve where the curve is lowest: the fit has traded other terms for it.
+    """
+    b = terms["B"]
+    if b.value is None or floor is None or floor_tau is None:
+        return terms
+    i = int(np.argmin(np.abs(result.tau_s - floor_tau)))
+    ceiling = max(float(result.upper[i]), floor * B_FLOOR_TOLERANCE)
+    if b.value * FLICKER_FLOOR <= ceiling:
+        return terms
+    reason = (
+        f"the fit's B ({b.value:.3g}) would put its floor, 0.664 B, above the curve's measured "
+        f"floor ({floor:.3g} at {floor_tau:.3g} s): the model does not describe the curve there"
+    )
+    return {**terms, "B": NoiseTerm("B", None, reason=reason)}
+
+
+#: A fitted B whose floor 0.664 B passes the measured floor by more than this factor (or its
+#: upper confidence limit, if higher) is not reported.
+B_FLOOR_TOLERANCE = 1.25
 
 
 #: A point of the curve is reliable enough to hold the floor or touch a slope line when its
@@ -244,13 +386,7 @@ def _thinned(result: AllanDeviation) -> AllanDeviation:
             keep.append(i)
     if len(keep) == result.tau_s.size:
         return result
-    idx = np.array(keep)
-    return replace(
-        result,
-        tau_s=result.tau_s[idx], m=result.m[idx], deviation=result.deviation[idx],
-        lower=result.lower[idx], upper=result.upper[idx], edf=result.edf[idx],
-        n_terms=result.n_terms[idx], alpha=result.alpha[idx],
-    )  # fmt: skip
+    return subset(result, np.array(keep))
 
 
 #: One-sided level of the per-point upper limit behind a term's upper bound.
@@ -295,7 +431,7 @@ def _weighted_nnls(
         aw = sub * w[:, None]
         scale = np.max(np.abs(aw), axis=0)
         scale[scale == 0] = 1.0
-        sol = _nnls(aw / scale, v * w)
+        sol = nnls(aw / scale, v * w)
         coeff[cols] = sol / scale
         model = a @ coeff
         sd = np.where(model > 0, model, v) * np.sqrt(2.0 / nu)
@@ -309,49 +445,10 @@ def _weighted_nnls(
     return coeff, cov
 
 
-def _nnls(a: npt.NDArray[np.float64], b: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
-    """Non-negative least squares, min |a x - b| with x >= 0, for a few columns.
-
-    Lawson and Hanson's active-set method (Solving Least Squares Problems, 1974, ch. 23):
-    columns join the support while the gradient favours them, and leave it when their
-    coefficient would turn negative.  The result is the least-squares solution on the final
-    support, computed as such, so it is what enumerating every support gives, with 3-6 solves
-    where enumeration takes 31 (tests/test_fit.py checks both, and ``scipy.optimize.nnls``).
-    Cheaper here than importing scipy.optimize (a quarter of a second).
-    """
-    m, n = a.shape
-    x = np.zeros(n)
-    support = np.zeros(n, dtype=bool)
-    tol = 10.0 * np.finfo(float).eps * float(np.abs(a).sum(axis=0).max(initial=0.0)) * max(m, n)
-    for _ in range(3 * n):
-        gradient = a.T @ (b - a @ x)
-        free = ~support & (gradient > tol)
-        if not free.any():
-            break
-        support[int(np.argmax(np.where(free, gradient, -np.inf)))] = True
-        while True:
-            cols = np.flatnonzero(support)
-            z, *_ = np.linalg.lstsq(a[:, cols], b, rcond=None)
-            if np.all(z > 0):
-                x = np.zeros(n)
-                x[cols] = z
-                break
-            # Step from x towards z as far as every coefficient stays >= 0, then let go of
-            # the columns that reached 0.
-            current = x[cols]
-            falls = z <= 0
-            gap = current[falls] - z[falls]  # >= 0; 0 only where both are 0
-            step = float(np.min(np.divide(current[falls], gap, out=np.zeros(gap.size),
-                                          where=gap > 0)))  # fmt: skip
-            x[cols] = current + step * (z - current)
-            support[cols[x[cols] <= tol]] = False
-            x[~support] = 0.0
-            if not support.any():
-                break
-    return x
-
-
-def _lsq(result: AllanDeviation, min_share: float, min_significance: float) -> dict[str, NoiseTerm]:
+def _lsq(
+    result: AllanDeviation, min_share: float, min_significance: float
+) -> tuple[dict[str, NoiseTerm], npt.NDArray[np.float64]]:
+    """The terms, and the standard errors of the points that the final fit weighted by."""
     tau = result.tau_s
     a = _basis(tau)
     nu = np.maximum(result.edf, 1e-3)
@@ -392,7 +489,9 @@ def _lsq(result: AllanDeviation, min_share: float, min_significance: float) -> d
             terms[name] = NoiseTerm(name, value, sigma, float(tau[best]))
         else:
             terms[name] = NoiseTerm(name, None, reason=_reason(name, result))
-    return terms  # fit_noise sets the upper bounds of the terms not resolved
+    model = a @ coeff
+    sd = np.where(model > 0, model, result.variance) * np.sqrt(2.0 / nu)
+    return terms, sd  # fit_noise sets the upper bounds of the terms not resolved
 
 
 def _local_slope(result: AllanDeviation, i: int) -> float:
