@@ -24,6 +24,9 @@ from imuchar.errors import InputError
 from imuchar.simulate.noise import _real
 
 Triple = tuple[float, float, float]
+"""Three values, x, y, z."""
+PerAxis = Triple | float
+"""Three values, x, y, z, or one for all three axes (always stored as three floats)."""
 FloatArray = npt.NDArray[np.float64]
 
 _ZERO: Triple = (0.0, 0.0, 0.0)
@@ -144,7 +147,7 @@ class Tone:
     """
 
     frequency_hz: float
-    amplitude: Triple
+    amplitude: PerAxis
     phase_rad: float = 0.0
 
     def __post_init__(self) -> None:
@@ -189,7 +192,7 @@ class Warmup:
         Time constant, s; positive.
     """
 
-    amplitude: Triple
+    amplitude: PerAxis
     tau_s: float
 
     def __post_init__(self) -> None:
@@ -213,8 +216,8 @@ class ThermalBias:
         The temperature at which this bias is zero, degC.  Default 25.
     """
 
-    linear: Triple
-    quadratic: Triple = _ZERO
+    linear: PerAxis
+    quadratic: PerAxis = _ZERO
     reference_degc: float = 25.0
 
     def __post_init__(self) -> None:
