@@ -4,15 +4,22 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from imuchar.cli.options import DURATION
+from imuchar.cli.options import DURATION, parse_duration
 from imuchar.errors import InputError, OutputError
 from imuchar.units import DATASHEET, DEG, HOUR, SI_LABEL, SQRT_HOUR, STANDARD_GRAVITY, TERM_TITLES
 
 F = TypeVar("F", bound=Callable[..., Any])
+
+if TYPE_CHECKING:
+    from imuchar.simulate import Departures, Move, TemperatureProfile
+
+    _NumbersParamType = click.ParamType[tuple[float, ...]]  # generic from click 8.2
+else:
+    _NumbersParamType = click.ParamType
 
 TRUTH_SCHEMA = "imuchar.truth/1"
 
@@ -93,6 +100,108 @@ def _sensor_options(sensor: str) -> Callable[[F], F]:
     return decorate
 
 
+class ColonNumbers(_NumbersParamType):
+    """A click type for ``A:B[:C]``: numbers (or durations) separated by colons.
+
+    ``kinds`` says what each part is, ``"number"`` (a float) or ``"duration"`` (seconds, as
+    :func:`parse_duration` reads them); the first ``required`` parts must be given.
+    """
+
+    def __init__(self, metavar: str, kinds: tuple[str, ...], required: int) -> None:
+        self.name = metavar
+        self.metavar = metavar
+        self.kinds = kinds
+        self.required = required
+
+    def get_metavar(self, param: click.Parameter, ctx: click.Context | None = None) -> str:
+        return self.metavar
+
+    def convert(
+        self, value: Any, param: click.Parameter | None, ctx: click.Context | None
+    ) -> tuple[float, ...]:
+        if isinstance(value, tuple):
+            return value
+        parts = str(value).split(":")
+        if not self.required <= len(parts) <= len(self.kinds):
+            self.fail(f"{value!r} is not {self.metavar}", param, ctx)
+        result = []
+        for part, kind in zip(parts, self.kinds, strict=False):
+            try:
+                result.append(parse_duration(part) if kind == "duration" else float(part))
+            except (InputError, ValueError):
+                what = "a duration (60, 90s, 5m)" if kind == "duration" else "a number"
+                self.fail(f"{part!r} in {value!r} is not {what}; give {self.metavar}", param, ctx)
+        return tuple(result)
+
+
+class DurationList(_NumbersParamType):
+    """A click type for ``T1,T2,...``: durations (seconds) separated by commas."""
+
+    name = "T1,T2,..."
+
+    def convert(
+        self, value: Any, param: click.Parameter | None, ctx: click.Context | None
+    ) -> tuple[float, ...]:
+        if isinstance(value, tuple):
+            return value
+        try:
+            return tuple(parse_duration(part) for part in str(value).split(","))
+        except InputError as exc:
+            self.fail(str(exc), param, ctx)
+
+
+def _departure_options(sensor: str) -> Callable[[F], F]:
+    """``--<sensor>-tone``, ``-lsb``, ``-gm``, ``-warmup``, ``-tempco``: one sensor's departures."""
+    unit = "rad/s" if sensor == "gyro" else "m/s^2"
+
+    def decorate(func: F) -> F:
+        options = [
+            click.option(
+                f"--{sensor}-tone",
+                f"{sensor}_tone",
+                type=ColonNumbers("HZ:AMPLITUDE[:PHASE]", ("number",) * 3, 2),
+                multiple=True,
+                help=f"{sensor} tone: frequency Hz, peak amplitude {unit} on every axis, phase "
+                "rad (default 0).  Repeatable.",
+            ),
+            click.option(
+                f"--{sensor}-lsb",
+                f"{sensor}_lsb",
+                type=float,
+                default=0.0,
+                show_default=True,
+                help=f"{sensor} output step, {unit}: samples rounded to its multiples.",
+            ),
+            click.option(
+                f"--{sensor}-gm",
+                f"{sensor}_gm",
+                type=ColonNumbers("SIGMA:TAU", ("number", "duration"), 2),
+                multiple=True,
+                help=f"{sensor} Gauss-Markov bias: sd {unit} and correlation time (60, 90s, "
+                "5m).  Repeatable.",
+            ),
+            click.option(
+                f"--{sensor}-warmup",
+                f"{sensor}_warmup",
+                type=ColonNumbers("AMPLITUDE:TAU", ("number", "duration"), 2),
+                help=f"{sensor} warm-up: bias offset {unit} on every axis at the start, "
+                "decaying as exp(-t/TAU) (60, 90s, 5m).",
+            ),
+            click.option(
+                f"--{sensor}-tempco",
+                f"{sensor}_tempco",
+                type=ColonNumbers("LINEAR[:QUADRATIC]", ("number", "number"), 1),
+                help=f"{sensor} bias per degC ({unit}/degC) and per degC^2 from "
+                "--tempco-reference, on every axis; needs --temperature.",
+            ),
+        ]
+        for option in reversed(options):
+            func = option(func)
+        return func
+
+    return decorate
+
+
 def _output_path(path: str, what: str) -> Path:
     """Fail before simulating, not after, if ``path`` cannot be written."""
     target = Path(path)
@@ -109,7 +218,7 @@ def _output_path(path: str, what: str) -> Path:
 _BYTES_PER_SAMPLE = 160
 
 
-def _check_size(out: str, rate_hz: float, duration_s: float) -> None:
+def _check_size(out: str, rate_hz: float, duration_s: float, oversample: int = 1) -> None:
     """Refuse a log too large for the memory (other values are the library's to check)."""
     import math
 
@@ -117,12 +226,13 @@ def _check_size(out: str, rate_hz: float, duration_s: float) -> None:
         return
     from imuchar.io.memory import available_bytes
 
-    n = rate_hz * duration_s
+    n = rate_hz * duration_s * max(oversample, 1)
     need = n * _BYTES_PER_SAMPLE
     available = available_bytes()
     if available is not None and need > 0.85 * available:
         raise InputError(
-            f"cannot simulate {out}: {n:,.0f} samples ({rate_hz:g} Hz for {duration_s:g} s) need "
+            f"cannot simulate {out}: {n:,.0f} samples ({rate_hz * max(oversample, 1):g} Hz for "
+            f"{duration_s:g} s) need "
             f"about {need / 1e9:,.3g} GB, and this machine has {available / 1e9:.3g} GB "
             "available; lower --rate or shorten --duration"
         )
@@ -145,6 +255,65 @@ def _check_size(out: str, rate_hz: float, duration_s: float) -> None:
 @_sensor_options("gyro")
 @_sensor_options("accel")
 @click.option("--no-gravity", is_flag=True, help="Leave out the +9.80665 m/s^2 on accel z.")
+@click.option(
+    "--lowpass",
+    "lowpass_hz",
+    type=float,
+    help="Both sensors' internal low-pass (Butterworth), -3 dB frequency, Hz.",
+)
+@click.option(
+    "--lowpass-order", type=int, default=2, show_default=True, help="Order of --lowpass, 1-8."
+)
+@click.option(
+    "--oversample",
+    type=int,
+    default=1,
+    show_default=True,
+    help="With --lowpass: simulate at this many times --rate, filter, decimate.",
+)
+@_departure_options("gyro")
+@_departure_options("accel")
+@click.option(
+    "--temperature",
+    "temperature_degc",
+    type=ColonNumbers("FROM[:TO]", ("number", "number"), 1),
+    help="Device temperature, degC: constant, or a linear ramp from FROM to TO over the record.",
+)
+@click.option(
+    "--temperature-sine",
+    type=ColonNumbers("AMPLITUDE:PERIOD", ("number", "duration"), 2),
+    help="A sinusoid added to --temperature: amplitude degC, period (600, 10m, 1h).",
+)
+@click.option(
+    "--tempco-reference",
+    "tempco_reference_degc",
+    type=float,
+    default=25.0,
+    show_default=True,
+    help="Temperature at which the --gyro-tempco and --accel-tempco biases are zero, degC.",
+)
+@click.option(
+    "--move-at",
+    type=DurationList(),
+    help="Turn the IMU at these times (90s,5m,...): between still periods, by --move-angle "
+    "about body x, then y, then z, and again.",
+)
+@click.option(
+    "--move-duration",
+    "move_duration_s",
+    type=DURATION,
+    default="2s",
+    show_default=True,
+    help="Length of each --move-at turn.",
+)
+@click.option(
+    "--move-angle",
+    "move_angle_deg",
+    type=float,
+    default=90.0,
+    show_default=True,
+    help="Angle of each --move-at turn, deg.",
+)
 @click.option(
     "--format",
     "fmt",
@@ -196,6 +365,15 @@ def simulate(
     duration_s: float,
     seed: int,
     no_gravity: bool,
+    lowpass_hz: float | None,
+    lowpass_order: int,
+    oversample: int,
+    temperature_degc: tuple[float, ...] | None,
+    temperature_sine: tuple[float, ...] | None,
+    tempco_reference_degc: float,
+    move_at: tuple[float, ...] | None,
+    move_duration_s: float,
+    move_angle_deg: float,
     fmt: str | None,
     topic: str,
     split_topics: tuple[str, str] | None,
@@ -209,7 +387,9 @@ def simulate(
 
     Columns t, gyro_x..z (rad/s), accel_x..z (m/s^2).  The defaults describe a consumer MEMS
     IMU whose Allan deviation shows the -1/2 slope, the floor and the +1/2 rise within 20
-    minutes.  Every term is in SI, the same on all axes.
+    minutes.  Every term is in SI, the same on all axes.  The departures of real sensors
+    (--lowpass, --*-tone, --*-lsb, --*-gm, --*-warmup, --temperature with --*-tempco,
+    --move-at) are off by default, and the truth file records those asked for.
     """
     import json
 
@@ -249,7 +429,25 @@ def simulate(
     truth_target = _output_path(truth_path or out + ".truth.json", "truth file")
     if truth_target.resolve() == target.resolve():
         raise InputError(f"--truth {truth_path} is OUT itself; give the truth file its own name")
-    _check_size(out, rate_hz, duration_s)
+    if oversample != 1 and lowpass_hz is None:
+        raise InputError(f"--oversample {oversample} needs --lowpass HZ, the filter to decimate by")
+    if temperature_degc is None:
+        for option in ("gyro", "accel"):
+            if terms[f"{option}_tempco"] is not None:
+                raise InputError(
+                    f"--{option}-tempco needs --temperature FROM[:TO], the temperature it follows"
+                )
+        if temperature_sine is not None:
+            raise InputError("--temperature-sine needs --temperature FROM[:TO], its mean")
+    _check_size(out, rate_hz, duration_s, oversample)
+    departures = {
+        sensor: _departures(
+            sensor, terms, lowpass_hz, lowpass_order, oversample, tempco_reference_degc
+        )
+        for sensor in ("gyro", "accel")
+    }
+    temperature = _temperature(temperature_degc, temperature_sine, duration_s)
+    moves = _moves(move_at, move_duration_s, move_angle_deg)
 
     models = {
         sensor: NoiseModel(
@@ -269,6 +467,10 @@ def simulate(
         accel=models["accel"],
         gravity=not no_gravity,
         seed=seed,
+        gyro_departures=departures["gyro"],
+        accel_departures=departures["accel"],
+        temperature=temperature,
+        moves=moves,
     )
     write_log(log, target, format=table_format, **write_options)  # type: ignore[arg-type]
 
@@ -279,11 +481,74 @@ def simulate(
         "duration_s": n_samples / rate_hz,
         "seed": seed,
         "gravity_m_s2": 0.0 if no_gravity else STANDARD_GRAVITY,
-        **truth(models["gyro"], models["accel"]),
+        **truth(
+            models["gyro"],
+            models["accel"],
+            gyro_departures=departures["gyro"],
+            accel_departures=departures["accel"],
+            temperature=temperature,
+            moves=moves,
+        ),
     }
     with atomic_output(truth_target) as tmp:
         tmp.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
     click.echo(
         f"wrote {out} ({n_samples} samples at {rate_hz:g} Hz, {n_samples / rate_hz:g} s) "
         f"and {truth_target}"
+    )
+
+
+def _departures(
+    sensor: str,
+    options: dict[str, Any],
+    lowpass_hz: float | None,
+    order: int,
+    oversample: int,
+    reference_degc: float,
+) -> Departures:
+    """One sensor's departures from its options (all off when none is given)."""
+    from imuchar.simulate import Departures, GaussMarkov, LowPass, ThermalBias, Tone, Warmup
+
+    warmup = options[f"{sensor}_warmup"]
+    tempco = options[f"{sensor}_tempco"]
+    return Departures(
+        lowpass=None if lowpass_hz is None else LowPass(lowpass_hz, order, oversample),
+        tones=tuple(Tone(*tone) for tone in options[f"{sensor}_tone"]),
+        lsb=options[f"{sensor}_lsb"],
+        gauss_markov=tuple(GaussMarkov(*gm) for gm in options[f"{sensor}_gm"]),
+        warmup=None if warmup is None else Warmup(*warmup),
+        thermal=None
+        if tempco is None
+        else ThermalBias(tempco[0], tempco[1] if len(tempco) > 1 else 0.0, reference_degc),
+    )
+
+
+def _temperature(
+    degc: tuple[float, ...] | None, sine: tuple[float, ...] | None, duration_s: float
+) -> TemperatureProfile | None:
+    """``--temperature FROM[:TO]`` (a ramp over the record) and ``--temperature-sine``."""
+    from imuchar.simulate import TemperatureProfile
+
+    if degc is None:
+        return None
+    knots = ((0.0, degc[0]),) if len(degc) == 1 else ((0.0, degc[0]), (duration_s, degc[1]))
+    if sine is None:
+        return TemperatureProfile(knots)
+    return TemperatureProfile(knots, sine_amplitude_degc=sine[0], sine_period_s=sine[1])
+
+
+def _moves(
+    times_s: tuple[float, ...] | None, duration_s: float, angle_deg: float
+) -> tuple[Move, ...]:
+    """``--move-at``: turns of ``angle_deg`` about body x, y, z in turn."""
+    import math
+
+    from imuchar.simulate import Move
+
+    if not times_s:
+        return ()
+    angle = math.radians(angle_deg)
+    axes = ((angle, 0.0, 0.0), (0.0, angle, 0.0), (0.0, 0.0, angle))
+    return tuple(
+        Move(start, duration_s, axes[index % 3]) for index, start in enumerate(sorted(times_s))
     )

@@ -203,3 +203,115 @@ def test_parse_duration_rejects(text: str) -> None:
 def test_duration_type_passes_floats_through() -> None:
     assert DURATION.convert(12.5, None, None) == 12.5
     assert DURATION.convert("2m", None, None) == 120.0
+
+
+# --- the departures of real sensors ---------------------------------------------------------
+
+
+def test_departures_reach_the_log_and_the_truth(tmp_path: Path) -> None:
+    out = tmp_path / "real.csv"
+    args = [str(out), "--duration", "60", "--seed", "2", "--lowpass", "20", "--oversample", "4"]
+    args += ["--gyro-tone", "7:1e-3", "--gyro-tone", "11:2e-3:0.5", "--accel-lsb", "0.001"]
+    args += ["--gyro-gm", "1e-4:10s", "--accel-warmup", "0.02:1m", "--temperature", "20:40"]
+    args += ["--temperature-sine", "1:30s", "--gyro-tempco", "1e-5:-1e-7", "--tempco-reference"]
+    args += ["30", "--move-at", "20,40s", "--move-duration", "3", "--move-angle", "60"]
+    result = _run(*args)
+    assert result.exit_code == 0, result.output
+    frame = pd.read_csv(out)
+    assert len(frame) == 6000
+    accel = frame[["accel_x", "accel_y", "accel_z"]].to_numpy()
+    np.testing.assert_allclose(accel / 1e-3, np.round(accel / 1e-3), rtol=0, atol=1e-6)
+
+    record = json.loads((tmp_path / "real.csv.truth.json").read_text(encoding="utf-8"))
+    gyro = record["gyro"]["departures"]
+    assert gyro["lowpass"] == {"cutoff_hz": 20.0, "order": 2, "oversample": 4}
+    assert gyro["tones"] == [
+        {"frequency_hz": 7.0, "amplitude": [1e-3] * 3, "phase_rad": 0.0},
+        {"frequency_hz": 11.0, "amplitude": [2e-3] * 3, "phase_rad": 0.5},
+    ]
+    assert gyro["gauss_markov"] == [{"sigma": 1e-4, "tau_s": 10.0}]
+    assert gyro["thermal"] == {
+        "linear": [1e-5] * 3,
+        "quadratic": [-1e-7] * 3,
+        "reference_degc": 30.0,
+    }
+    assert gyro["lsb"] == 0.0 and gyro["warmup"] is None
+    accel_departures = record["accel"]["departures"]
+    assert accel_departures["lsb"] == 1e-3 and accel_departures["tones"] == []
+    assert accel_departures["warmup"] == {"amplitude": [0.02] * 3, "tau_s": 60.0}
+    assert record["temperature"]["knots"] == [[0.0, 20.0], [60.0, 40.0]]
+    assert record["temperature"]["sine_period_s"] == 30.0
+    angle = math.radians(60.0)
+    assert [m["rotation_rad"] for m in record["moves"]] == [[angle, 0, 0], [0, angle, 0]]
+    assert [m["start_s"] for m in record["moves"]] == [20.0, 40.0]
+    # The accelerometer's mean in each still period is gravity along up, bias and warm-up.
+    t = frame["t"].to_numpy()
+    for period in record["still_periods"]:
+        start = period["start_s"] + 1.0  # past the filter's settling
+        end = period["end_s"] if period["end_s"] is not None else 60.0
+        still = (t > start) & (t < end)
+        warmup = 0.02 * np.exp(-t[still] / 60.0).mean()
+        expected = STANDARD_GRAVITY * np.asarray(period["up_body"]) + DEFAULT_BIAS["accel"]
+        np.testing.assert_allclose(accel[still].mean(axis=0), expected + warmup, atol=3e-3)
+
+
+def test_without_departures_the_truth_and_the_file_are_as_before(tmp_path: Path) -> None:
+    plain, off = tmp_path / "plain.csv", tmp_path / "off.csv"
+    assert _run(str(plain), "--duration", "5").exit_code == 0
+    result = _run(str(off), "--duration", "5", "--gyro-lsb", "0", "--oversample", "1")
+    assert result.exit_code == 0, result.output
+    assert plain.read_bytes() == off.read_bytes()
+    record = json.loads((tmp_path / "off.csv.truth.json").read_text(encoding="utf-8"))
+    assert set(record) == {
+        "schema",
+        "rate_hz",
+        "duration_s",
+        "seed",
+        "gravity_m_s2",
+        "gyro",
+        "accel",
+    }
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--oversample", "4"], "--oversample 4 needs --lowpass"),
+        (["--gyro-tempco", "1e-5"], "--gyro-tempco needs --temperature"),
+        (["--temperature-sine", "1:60"], "--temperature-sine needs --temperature"),
+        (["--lowpass", "80"], "not below the Nyquist"),
+        (["--lowpass", "10", "--lowpass-order", "9"], "order must be an integer from 1 to 8"),
+        (["--gyro-gm", "-1e-3:5"], "sigma must be non-negative"),
+        (["--accel-tone", "0:1"], "frequency_hz must be positive"),
+        (["--gyro-lsb", "-1"], "lsb must be non-negative"),
+        (["--move-at", "2h"], "after the last sample"),
+        (["--move-at", "10,11"], "not overlap"),
+    ],
+)
+def test_bad_departures_exit_1_with_one_line(tmp_path: Path, args: list[str], words: str) -> None:
+    result = _run(str(tmp_path / "log.csv"), "--duration", "60", *args)
+    assert result.exit_code == 1, result.output
+    lines = result.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("imuchar: error: ")
+    assert words in lines[0]
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize(
+    ("args", "option"),
+    [
+        (["--gyro-tone", "5"], "--gyro-tone"),
+        (["--gyro-tone", "5:1:2:3"], "--gyro-tone"),
+        (["--accel-gm", "1e-3:soon"], "--accel-gm"),
+        (["--gyro-warmup", "x:10"], "--gyro-warmup"),
+        (["--temperature", "hot"], "--temperature"),
+        (["--move-at", "5,abc"], "--move-at"),
+        (["--lowpass", "fast"], "--lowpass"),
+    ],
+)
+def test_malformed_departures_exit_2(tmp_path: Path, args: list[str], option: str) -> None:
+    result = _run(str(tmp_path / "log.csv"), *args)
+    assert result.exit_code == 2
+    errors = [line for line in result.stderr.splitlines() if line.startswith("Error:")]
+    assert len(errors) == 1 and option in errors[0]
+    assert list(tmp_path.iterdir()) == []
