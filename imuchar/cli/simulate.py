@@ -213,7 +213,8 @@ def _output_path(path: str, what: str) -> Path:
     return target
 
 
-#: Peak bytes per sample of a simulation (measured: 112 for both sensors), with room for the
+#: Peak bytes per sample of a simulation (measured: 112 for both sensors, with or without
+#: departures; 88 per internal sample with --oversample), with room for the
 #: writer's buffers.
 _BYTES_PER_SAMPLE = 160
 

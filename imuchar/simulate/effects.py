@@ -30,30 +30,34 @@ from imuchar.units import STANDARD_GRAVITY
 GAUSS_MARKOV_KEY: Final = 16
 
 
-def motion(moves: tuple[Move, ...], elapsed_s: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """The body rate (rad/s) and the up direction in body axes at each time, both (3, m).
+def motion(moves: tuple[Move, ...], elapsed_s: FloatArray, sensor: Sensor) -> FloatArray:
+    """What the turns put on one sensor at each time, (3, m): the body rate (rad/s) for the
+    gyroscope, the up direction in body axes (unit) for the accelerometer.
 
     ``elapsed_s`` is increasing.  See :class:`~imuchar.simulate.departures.Move` for the law.
     """
     m = elapsed_s.shape[0]
-    rate = np.zeros((3, m), dtype=np.float64)
-    up_body = np.empty((3, m), dtype=np.float64)
+    gyro = sensor == "gyro"
+    out = np.zeros((3, m), dtype=np.float64)
     current = np.array([0.0, 0.0, 1.0])
     done = 0
     for move in moves:
         first = int(np.searchsorted(elapsed_s, move.start_s, side="left"))
         last = int(np.searchsorted(elapsed_s, move.end_s, side="left"))
-        up_body[:, done:first] = current[:, np.newaxis]
         phase = (elapsed_s[first:last] - move.start_s) * (2.0 * math.pi / move.duration_s)
         vector = np.asarray(move.rotation_rad, dtype=np.float64)[:, np.newaxis]
-        rate[:, first:last] = vector * ((1.0 - np.cos(phase)) / move.duration_s)
-        turned = (phase - np.sin(phase)) / (2.0 * math.pi)  # fraction of the turn made
-        along = np.broadcast_to(current[:, np.newaxis], (3, last - first))
-        up_body[:, first:last] = rotate(along, -vector * turned)
+        if gyro:
+            out[:, first:last] = vector * ((1.0 - np.cos(phase)) / move.duration_s)
+        else:
+            out[:, done:first] = current[:, np.newaxis]
+            turned = (phase - np.sin(phase)) / (2.0 * math.pi)  # fraction of the turn made
+            along = np.broadcast_to(current[:, np.newaxis], (3, last - first))
+            out[:, first:last] = rotate(along, -vector * turned)
         current = rotate(current, -vector[:, 0])
         done = last
-    up_body[:, done:] = current[:, np.newaxis]
-    return rate, up_body
+    if not gyro:
+        out[:, done:] = current[:, np.newaxis]
+    return out
 
 
 def _gauss_markov(
@@ -116,14 +120,13 @@ def draw_departing(
     for tone in departures.tones:
         wave = np.sin(elapsed * (2.0 * math.pi * tone.frequency_hz) + tone.phase_rad)
         out += np.asarray(tone.amplitude)[:, np.newaxis] * wave
-    if moves:
-        rate, up_body = motion(moves, elapsed)
-        if sensor == "gyro":
-            out += rate
-        elif gravity:
-            out += STANDARD_GRAVITY * up_body
-        del rate, up_body
-    elif sensor == "accel" and gravity:
+    if moves and (sensor == "gyro" or gravity):
+        turned = motion(moves, elapsed, sensor)
+        if sensor == "accel":
+            turned *= STANDARD_GRAVITY
+        out += turned
+        del turned
+    elif not moves and sensor == "accel" and gravity:
         out[2] += STANDARD_GRAVITY
     del elapsed
 
