@@ -36,9 +36,11 @@ BAND_LIMIT_TOLERANCE = 0.03
 #: Relative departure of the variance from the model that is never called a misfit (the
 #: five-term model is an idealisation; 5 % in variance is 2.5 % in deviation).
 MODEL_TOLERANCE = 0.05
-#: Mean of chi2 / dof over the fit range for curves that follow the model exactly (overlapping
-#: estimates at octave taus are correlated, and the EDFs are approximations).  Measured by
-#: simulate-then-recover: see tests/test_goodness.py.
+#: The expected chi2 / dof of a curve that follows the model, which the misfit threshold and
+#: the inflation are scaled by.  Measured on 60 simulated curves of the model (2 h at 100 Hz,
+#: N, B, K, half with Q): chi2 / dof (with the tolerance) had mean 0.21, 95th percentile 0.56,
+#: maximum 0.80, so 1 is conservative; no curve was called a misfit
+#: (tests/fit/test_goodness.py holds 12 of them).
 NULL_FACTOR = 1.0
 #: The chi-squared level beyond which a curve is called a misfit.
 MISFIT_LEVEL = 0.999
@@ -79,8 +81,8 @@ class Goodness:
     tau_s : ndarray
         The points tested (the fit's, an octave apart), s.
     z : ndarray
-        Normalised residual of each: (variance - model) over its standard error, the
-        chi-squared one from the point's EDF combined with :data:`MODEL_TOLERANCE`.
+        Normalised residual of each (:func:`normalised_residuals`): the normal score of its
+        variance over the model's, with the point's EDF, beyond :data:`MODEL_TOLERANCE`.
     chi2 : float
         Sum of ``z**2``.
     dof : int
@@ -147,6 +149,23 @@ def below_extrapolation(
     return variance / model - 1.0 < -threshold
 
 
+def normalised_residuals(ratio: FloatArray, edf: FloatArray) -> FloatArray:
+    """The normal score of each point's variance over the model's, beyond the tolerance.
+
+    ``ratio`` (variance / model) is first moved towards 1 by :data:`MODEL_TOLERANCE`; then
+    Wilson and Hilferty's cube-root transform of a chi-squared variable, ``(ratio^(1/3) -
+    (1 - 2 / (9 edf))) / sqrt(2 / (9 edf))``, which is close to normal for any EDF (the plain
+    ``(ratio - 1) sqrt(edf / 2)`` is not below about 10: a point of 1 EDF is often 5 of its
+    standard errors above its mean).
+    """
+    factor = 1.0 + MODEL_TOLERANCE
+    moved = np.where(ratio > factor, ratio / factor, np.where(ratio * factor < 1.0,
+                                                              ratio * factor, 1.0))  # fmt: skip
+    k = 2.0 / (9.0 * np.maximum(edf, 1e-3))
+    z: FloatArray = (np.cbrt(moved) - (1.0 - k)) / np.sqrt(k)
+    return z
+
+
 def assess(
     result: AllanDeviation, model_variance: FloatArray, n_terms: int, weights_sd: FloatArray
 ) -> Goodness:
@@ -165,10 +184,10 @@ def assess(
     """
     v = result.variance
     m = np.where(model_variance > 0, model_variance, np.finfo(float).tiny)
-    stat = m * np.sqrt(2.0 / np.maximum(result.edf, 1e-3))
-    z = (v - m) / np.sqrt(stat**2 + (MODEL_TOLERANCE * m) ** 2)
+    z = normalised_residuals(v / m, result.edf)
     chi2 = float(z @ z)
     dof = max(1, int(v.size) - n_terms)
+    stat = m * np.sqrt(2.0 / np.maximum(result.edf, 1e-3))
     own = (v - m) / np.where(weights_sd > 0, weights_sd, stat)
     reduced_own = float(own @ own) / dof
     ratio = np.sqrt(m / np.where(v > 0, v, np.finfo(float).tiny))
