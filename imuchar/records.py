@@ -84,18 +84,21 @@ class Timing:
 
 @dataclass(frozen=True)
 class SensorSeries:
-    """Three-axis samples of one sensor, in SI units.
+    """The samples of one sensor (one to three axes), in SI units.
 
     Attributes
     ----------
     sensor : {"gyro", "accel"}
     time_s : ndarray, shape (n,)
         Time stamps, float64 s, increasing.
-    data : ndarray, shape (n, 3)
+    data : ndarray, shape (n, k), k = 1 to 3 axes
         Samples, float64, rad/s for a gyro and m/s^2 for an accelerometer.
     timing : Timing
     columns : tuple of str
         Where each axis came from (column names or message fields).
+    axes : tuple of str or None
+        Which axis (``"x"``, ``"y"``, ``"z"``) each column of :attr:`data` is, for a log of
+        fewer than three axes (only ``gyro_z``, say); None: x, y, z in order.
     """
 
     sensor: Sensor
@@ -103,6 +106,7 @@ class SensorSeries:
     data: npt.NDArray[np.float64]
     timing: Timing
     columns: tuple[str, ...] = AXES
+    axes: tuple[str, ...] | None = None
 
     @property
     def unit(self) -> str:
@@ -111,8 +115,10 @@ class SensorSeries:
 
     @property
     def channel_names(self) -> tuple[str, ...]:
-        """``gyro_x``, ``gyro_y``... one per column of :attr:`data`."""
-        return tuple(f"{self.sensor}_{a}" for a in AXES[: self.data.shape[1]])
+        """``gyro_x``, ``gyro_y``... one per column of :attr:`data` (``gyro_z`` alone for a
+        log of the z axis only)."""
+        axes = self.axes if self.axes is not None else AXES
+        return tuple(f"{self.sensor}_{a}" for a in axes[: self.data.shape[1]])
 
 
 @dataclass(frozen=True)

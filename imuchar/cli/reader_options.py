@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
@@ -16,9 +16,52 @@ def _columns(text: str | None, option: str) -> tuple[str, ...] | None:
     if text is None:
         return None
     names = tuple(c.strip() for c in text.split(","))
-    if len(names) != 3 or not all(names):
-        raise InputError(f"{option} {text!r}: give three column names, such as gx,gy,gz")
+    if not 1 <= len(names) <= 3 or not all(names):
+        raise InputError(
+            f"{option} {text!r}: give one to three column names, such as gx,gy,gz (or gz alone "
+            "for a single-axis log)"
+        )
+    seen = [n.lower() for n in names]
+    for name in names:
+        if seen.count(name.lower()) > 1:
+            raise InputError(
+                f"{option} {text!r} names the column {name!r} more than once; give each axis its "
+                f"own column, such as gx,gy,gz, or {option} {name} for a log of that one axis"
+            )
     return names
+
+
+if TYPE_CHECKING:
+    from imuchar.records import Sensor
+
+    _StrParamType = click.ParamType[str]  # generic from click 8.2
+else:
+    _StrParamType = click.ParamType
+
+
+class SensorUnit(_StrParamType):
+    """A click type for ``--gyro-unit`` and ``--accel-unit``: a unit of the sensor's dimension
+    (rad/s, deg/s, mrad/s, rpm...; m/s^2, g, mg, ft/s^2...), checked with pint when the name is
+    not one of the usual ones."""
+
+    def __init__(self, sensor: str) -> None:
+        self.sensor = sensor
+        self.name = f"{sensor} unit"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
+        from imuchar.io.scales import UNIT_EXAMPLES, sensor_unit_scale
+
+        text = str(value).strip()
+        sensor: Sensor = "gyro" if self.sensor == "gyro" else "accel"
+        if sensor_unit_scale(text, sensor) is None:
+            what = "an angular rate (angle/time)" if sensor == "gyro" else "an acceleration"
+            self.fail(
+                f"{text!r} is not {what} that imuchar reads; give a unit such as "
+                f"{UNIT_EXAMPLES[sensor]}",
+                param,
+                ctx,
+            )
+        return text
 
 
 def reader_options(func: F) -> F:
@@ -29,17 +72,34 @@ def reader_options(func: F) -> F:
         click.option("--accel-columns", help="Accelerometer columns X,Y,Z (default: auto)."),
         click.option(
             "--gyro-unit",
-            type=click.Choice(["rad/s", "deg/s"]),
+            type=SensorUnit("gyro"),
             default=None,
-            help="Unit of the gyro samples (default: from the column names, else rad/s; for a "
-            "ROS or MCAP log, what a driver that breaks the rad/s convention wrote).",
+            help="Unit of the gyro samples: rad/s, deg/s, mrad/s, rpm, deg/h... (default: from "
+            "the column names, else rad/s; for a ROS or MCAP log, what a driver that breaks the "
+            "rad/s convention wrote).",
         ),
         click.option(
             "--accel-unit",
-            type=click.Choice(["m/s^2", "g"]),
+            type=SensorUnit("accel"),
             default=None,
-            help="Unit of the accelerometer samples (default: from the column names, else "
-            "m/s^2; for a ROS or MCAP log, what the driver wrote).",
+            help="Unit of the accelerometer samples: m/s^2, g, mg, ft/s^2... (default: from "
+            "the column names, else m/s^2; for a ROS or MCAP log, what the driver wrote).",
+        ),
+        click.option(
+            "--gyro-scale",
+            type=float,
+            default=None,
+            metavar="X",
+            help="Multiply the raw gyro values by X before the unit: the unit per count of a "
+            "log of raw counts (LSB), e.g. 0.00875 with --gyro-unit deg/s for 8.75 mdps/LSB.",
+        ),
+        click.option(
+            "--accel-scale",
+            type=float,
+            default=None,
+            metavar="X",
+            help="Multiply the raw accelerometer values by X before the unit (e.g. 0.061 with "
+            "--accel-unit mg for 0.061 mg/LSB).",
         ),
         click.option(
             "--time-unit",
@@ -86,6 +146,8 @@ def reader_kwargs(values: dict[str, Any]) -> dict[str, Any]:
         "accel_columns": _columns(values["accel_columns"], "--accel-columns"),
         "gyro_unit": values["gyro_unit"],
         "accel_unit": values["accel_unit"],
+        "gyro_scale": values.get("gyro_scale"),
+        "accel_scale": values.get("accel_scale"),
         "rate_hz": values["rate_hz"],
         "time_unit": values["time_unit"],
         "topic": values["topic"],

@@ -96,12 +96,12 @@ def _not_utf8(head: bytes) -> str | None:
 #: Options of the CSV and Parquet readers.
 TABLE_OPTIONS = frozenset(
     {"time_column", "gyro_columns", "accel_columns", "gyro_unit", "accel_unit", "rate_hz",
-     "time_unit", "sensor"}
+     "time_unit", "sensor", "gyro_scale", "accel_scale"}
 )  # fmt: skip
 #: Options of the MCAP and ROS bag readers.
 MESSAGE_OPTIONS = frozenset(
     {"topic", "gyro_topic", "accel_topic", "time", "progress", "gyro_unit", "accel_unit", "sensor",
-     "processes"}
+     "processes", "gyro_scale", "accel_scale"}
 )  # fmt: skip
 _OPTION_NAME = {"rate_hz": "--rate", "time": "--time", "progress": "progress"}
 
@@ -230,10 +230,11 @@ def read_log(path: str | os.PathLike[str], *, format: str | None = None, **optio
         A :attr:`LogFormat.name` (``csv``, ``parquet``...) to skip the detection.
     **options
         Passed to the reader: for CSV and Parquet, ``time_column``, ``gyro_columns``,
-        ``accel_columns``, ``gyro_unit``, ``accel_unit``, ``rate_hz``, ``time_unit`` (see
-        :func:`imuchar.io.csv_reader.read_csv`); for ROS and MCAP logs, ``topic``,
-        ``gyro_topic``, ``accel_topic``, ``time``, ``gyro_unit``, ``accel_unit``, ``sensor``,
-        ``progress`` and ``processes`` (see :func:`imuchar.io.bags.read_container`).
+        ``accel_columns``, ``gyro_unit``, ``accel_unit``, ``gyro_scale``, ``accel_scale``,
+        ``rate_hz``, ``time_unit`` (see :func:`imuchar.io.csv_reader.read_csv`); for ROS and
+        MCAP logs, ``topic``, ``gyro_topic``, ``accel_topic``, ``time``, ``gyro_unit``,
+        ``accel_unit``, ``gyro_scale``, ``accel_scale``, ``sensor``, ``progress`` and
+        ``processes`` (see :func:`imuchar.io.bags.read_container`).
 
     Returns
     -------

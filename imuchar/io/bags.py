@@ -18,10 +18,11 @@ import numpy.typing as npt
 
 from imuchar import forked
 from imuchar.errors import ImucharError, InputError, LogError, ReadInterrupted
-from imuchar.io.columns import ABSURD_VALUE, SENSOR_UNITS, UNIT_SCALE
+from imuchar.io.columns import ABSURD_VALUE
 from imuchar.io.files import watch_interrupts
 from imuchar.io.memory import check_memory
 from imuchar.io.messages import IMU, IMU_TYPES, VECTOR3_STAMPED, Container, TopicInfo
+from imuchar.io.scales import require_scale, require_sensor_unit
 from imuchar.io.timing import analyse_time_ns, timing_warnings
 from imuchar.records import SENSORS, ImuLog, LogSource, Sensor, SensorSeries
 
@@ -339,6 +340,8 @@ def read_container(
     accel_unit: str | None = None,
     sensor: Sensor | None = None,
     processes: int = 1,
+    gyro_scale: float | None = None,
+    accel_scale: float | None = None,
 ) -> ImuLog:
     """The ImuLog of the IMU topic(s) of a container.
 
@@ -359,7 +362,10 @@ def read_container(
         stderr is a terminal.
     gyro_unit, accel_unit : str, optional
         What the messages really hold, when a driver breaks the ROS convention (rad/s,
-        m/s^2): ``"deg/s"`` or ``"g"``; the samples are converted to SI.
+        m/s^2): ``"deg/s"``, ``"g"``, or any unit of the sensor's dimension that pint reads
+        (``"mrad/s"``, ``"mg"``); the samples are converted to SI.
+    gyro_scale, accel_scale : float, optional
+        Factor applied to the raw values before the unit (raw counts times the unit per count).
     sensor : {"gyro", "accel"}, optional
         Read only this sensor (half the memory of a long log).
     processes : int
@@ -379,6 +385,7 @@ def read_container(
         _read_container, container, topic=topic, gyro_topic=gyro_topic,
         accel_topic=accel_topic, time=time, progress=progress, gyro_unit=gyro_unit,
         accel_unit=accel_unit, sensor=sensor, processes=processes,
+        scales=_scales(container.path, gyro_unit, accel_unit, gyro_scale, accel_scale),
     )  # fmt: skip
     if time == "header" and container.skips_log_times:
         try:  # without the log times, which only a log whose header stamps are all zero needs
@@ -405,6 +412,7 @@ def _read_container(
     sensor: Sensor | None,
     processes: int,
     log_times: bool,
+    scales: dict[Sensor, float] | None = None,
 ) -> ImuLog:
     """:func:`read_container`; ``log_times=False`` asks the container to leave them out."""
     path = container.path
@@ -523,7 +531,7 @@ def _read_container(
             base = data.base
             if isinstance(base, np.ndarray) and base.nbytes > data.nbytes:
                 data = data.copy()  # a view of a larger growing array: keep only the samples
-            scale = _unit_scale(sensor, gyro_unit if sensor == "gyro" else accel_unit)
+            scale = (scales or {}).get(sensor, 1.0)
             if scale != 1.0:
                 data *= scale
             series[sensor] = SensorSeries(
@@ -557,12 +565,26 @@ def open_container(path: str, format: str) -> Container:
     raise InputError(f"{path}: {format!r} is not a message container format")
 
 
-def _unit_scale(sensor: Sensor, unit: str | None) -> float:
-    if unit is None:
-        return 1.0
-    if unit not in SENSOR_UNITS[sensor]:
-        raise InputError(f"--{sensor}-unit {unit!r}: use one of {', '.join(SENSOR_UNITS[sensor])}")
-    return UNIT_SCALE[unit]
+def _scales(
+    label: str,
+    gyro_unit: str | None,
+    accel_unit: str | None,
+    gyro_scale: float | None,
+    accel_scale: float | None,
+) -> dict[Sensor, float]:
+    """Each sensor's factor from the values in the messages to SI (the unit and the raw
+    scale options), checked before the read."""
+    out: dict[Sensor, float] = {}
+    given: tuple[tuple[Sensor, str | None, float | None], ...] = (
+        ("gyro", gyro_unit, gyro_scale),
+        ("accel", accel_unit, accel_scale),
+    )
+    for sensor, unit, raw in given:
+        factor = 1.0 if unit is None else require_sensor_unit(unit, sensor, label)
+        if raw is not None:
+            factor *= require_scale(raw, sensor, label)
+        out[sensor] = factor
+    return out
 
 
 def _fields(msgtype: str, sensor: Sensor) -> tuple[str, ...]:

@@ -18,7 +18,14 @@ from typing import Literal
 import numpy as np
 
 from imuchar.errors import InputError, LogError
-from imuchar.records import Sensor
+from imuchar.io.scales import (
+    UNIT_EXAMPLES,
+    require_scale,
+    require_sensor_unit,
+    sensor_unit_scale,
+    unit_key,
+)
+from imuchar.records import AXES, Sensor
 from imuchar.units import DEG, STANDARD_GRAVITY
 
 __all__ = [
@@ -38,8 +45,10 @@ __all__ = [
     "validate_options",
 ]
 
-GyroUnit = Literal["rad/s", "deg/s"]
-AccelUnit = Literal["m/s^2", "g"]
+#: A gyro unit: ``rad/s``, ``deg/s``, or any angle per time that pint reads (``mrad/s``, ``rpm``).
+GyroUnit = str
+#: An accelerometer unit: ``m/s^2``, ``g``, or any acceleration pint reads (``mg``, ``ft/s^2``).
+AccelUnit = str
 TimeUnit = Literal["s", "ms", "us", "ns"]
 
 SENSORS: tuple[Sensor, ...] = ("gyro", "accel")
@@ -56,6 +65,8 @@ COLUMN_OPTION: dict[str, str] = {
     "gyro": "--gyro-columns X,Y,Z",
     "accel": "--accel-columns X,Y,Z",
 }
+#: The most axis columns a sensor has.
+MAX_AXES = 3
 """The option that names the columns of each role, for messages."""
 TIME_DIVISOR: dict[str, int] = {"s": 1, "ms": 10**3, "us": 10**6, "ns": 10**9}
 """Time stamp units and how many of each make one second."""
@@ -100,6 +111,16 @@ class TableOptions:
     accel_unit: str | None
     rate_hz: float | None
     time_unit: str | None
+    gyro_scale: float | None = None
+    accel_scale: float | None = None
+
+    def unit_of(self, sensor: Sensor) -> str | None:
+        """The unit option of a sensor."""
+        return self.gyro_unit if sensor == "gyro" else self.accel_unit
+
+    def scale_of(self, sensor: Sensor) -> float | None:
+        """The raw-value scale option of a sensor (``--gyro-scale``)."""
+        return self.gyro_scale if sensor == "gyro" else self.accel_scale
 
 
 @dataclass(frozen=True)
@@ -114,10 +135,11 @@ class _Name:
 
 @dataclass(frozen=True)
 class Channels:
-    """The columns of one sensor's x, y, z axes."""
+    """The columns of one sensor's axes (x, y, z, or fewer), and which axis each is."""
 
     columns: tuple[str, ...]
     unit: str | None  # declared by the column names
+    axes: tuple[str, ...] = AXES
 
 
 @dataclass(frozen=True)
@@ -150,6 +172,8 @@ def validate_options(
     accel_unit: str | None,
     rate_hz: float | None,
     time_unit: str | None,
+    gyro_scale: float | None = None,
+    accel_scale: float | None = None,
 ) -> TableOptions:
     """The reading options, checked; ``label`` (the path) starts the messages."""
 
@@ -157,8 +181,14 @@ def validate_options(
         if value is None:
             return None
         names = tuple(value.split(",")) if isinstance(value, str) else tuple(value)
-        if len(names) != 3 or not all(isinstance(n, str) and n.strip() for n in names):
-            raise InputError(f"{label}: {option} needs three column names X,Y,Z, got {value!r}")
+        if not 1 <= len(names) <= MAX_AXES or not all(
+            isinstance(n, str) and n.strip() for n in names
+        ):
+            raise InputError(
+                f"{label}: {option} needs one to three column names (X,Y,Z; X,Y or X for a "
+                f"log of fewer axes), got {value!r}"
+            )
+        check_repeats(names, option, label)
         return names
 
     def unit(value: str | None, choices: tuple[str, ...], option: str) -> str | None:
@@ -167,6 +197,14 @@ def validate_options(
                 f"{label}: unknown unit {value!r}; pass {option} {' or '.join(choices)}"
             )
         return value
+
+    def sensor_unit(value: str | None, sensor: Sensor) -> str | None:
+        if value is not None:
+            require_sensor_unit(value, sensor, label)
+        return value
+
+    def scale(value: float | None, sensor: Sensor) -> float | None:
+        return None if value is None else require_scale(value, sensor, label)
 
     rate = None
     if rate_hz is not None:
@@ -180,11 +218,27 @@ def validate_options(
         time_column=time_column,
         gyro_columns=columns(gyro_columns, "--gyro-columns"),
         accel_columns=columns(accel_columns, "--accel-columns"),
-        gyro_unit=unit(gyro_unit, SENSOR_UNITS["gyro"], "--gyro-unit"),
-        accel_unit=unit(accel_unit, SENSOR_UNITS["accel"], "--accel-unit"),
+        gyro_unit=sensor_unit(gyro_unit, "gyro"),
+        accel_unit=sensor_unit(accel_unit, "accel"),
         rate_hz=rate,
         time_unit=unit(time_unit, tuple(TIME_DIVISOR), "--time-unit"),
+        gyro_scale=scale(gyro_scale, "gyro"),
+        accel_scale=scale(accel_scale, "accel"),
     )
+
+
+def check_repeats(names: Sequence[str], option: str, label: str) -> None:
+    """Refuse a column named twice for one sensor (``--gyro-columns gx,gx,gx``)."""
+    seen: dict[str, str] = {}
+    for name in names:
+        key = str(name).strip().lower()
+        if key in seen:
+            raise InputError(
+                f"{label}: {option.split()[0]} names the column {str(name).strip()!r} more than "
+                f"once; give each axis its own column (X,Y,Z), or only {str(name).strip()!r} for "
+                "a log of that one axis"
+            )
+        seen[key] = name
 
 
 # --- column names ------------------------------------------------------------------------
@@ -192,9 +246,7 @@ def validate_options(
 
 def _unit(text: str) -> str | None:
     """The canonical unit of a spelling in a column name, or None if unknown."""
-    key = text.strip().lower().replace("°", "deg").replace("²", "2")
-    key = key.replace("µ", "u").replace("μ", "u")
-    return _UNIT_ALIASES.get(re.sub(r"[\s^*]", "", key))
+    return _UNIT_ALIASES.get(unit_key(text))
 
 
 def _split_unit(name: str) -> tuple[str, str | None]:
@@ -237,15 +289,18 @@ def _column_unit(
         return None
     unit = _unit(declared)
     known = tuple(TIME_DIVISOR) if kind == "time" else SENSOR_UNITS[kind]
-    if unit not in known:
-        if option is not None:
-            return None
-        flag = "--time-unit" if kind == "time" else f"--{kind}-unit"
-        raise LogError(
-            f"{label}: column {name!r} has unit {declared!r}, which imuchar does not read as a "
-            f"{kind} unit; pass {flag} {' or '.join(known)} to say what it is"
-        )
-    return unit
+    if unit in known:
+        return unit
+    if kind != "time" and sensor_unit_scale(declared, kind) is not None:
+        return declared.strip()  # a unit pint reads: gx [mrad/s]
+    if option is not None:
+        return None
+    flag = "--time-unit" if kind == "time" else f"--{kind}-unit"
+    choices = " or ".join(known) if kind == "time" else f"a unit such as {UNIT_EXAMPLES[kind]}"
+    raise LogError(
+        f"{label}: column {name!r} has unit {declared!r}, which imuchar does not read as a "
+        f"{kind} unit; pass {flag} with {choices} to say what it is"
+    )
 
 
 def found_names(names: Sequence[str]) -> str:
@@ -286,15 +341,26 @@ def select_columns(names: Sequence[str], label: str, opts: TableOptions) -> Sele
     for sensor in SENSORS:
         given = opts.gyro_columns if sensor == "gyro" else opts.accel_columns
         option = COLUMN_OPTION[sensor]
+        axes: tuple[str, ...] = AXES
         if given is not None:
             chosen = tuple(_find(names, g, label, option) for g in given)
+            check_repeats(chosen, option, label)
+            axes = _axes_of(chosen, sensor, parsed)
         else:
             families: dict[str, dict[str, str]] = {}
             for n in names:
                 if parsed[n].kind == sensor:
                     families.setdefault(parsed[n].stem, {}).setdefault(parsed[n].axis, n)
-            complete = [tuple(f[a] for a in "xyz") for f in families.values() if len(f) == 3]
-            incomplete += [", ".join(f.values()) for f in families.values() if len(f) < 3]
+            complete = [tuple(f[a] for a in AXES) for f in families.values() if len(f) == 3]
+            partial = [f for f in families.values() if len(f) < 3]
+            if not complete and partial:
+                # No family of three axes: the one of the most axes is the sensor (a one- or
+                # two-axis log); the others are ignored, as beside a complete family.
+                best = max(partial, key=len)
+                partial.remove(best)
+                axes = tuple(a for a in AXES if a in best)
+                complete = [tuple(best[a] for a in axes)]
+            incomplete += [", ".join(f.values()) for f in partial]
             if not complete:
                 sensors[sensor] = None
                 continue
@@ -308,18 +374,35 @@ def select_columns(names: Sequence[str], label: str, opts: TableOptions) -> Sele
         option_unit = opts.gyro_unit if sensor == "gyro" else opts.accel_unit
         declared = [_column_unit(c, sensor, label, option_unit) for c in chosen]
         units = {u for u in declared if u is not None}
-        if len(units) > 1:
+        if len({sensor_unit_scale(u, sensor) for u in units}) > 1:
             raise LogError(
                 f"{label}: the {sensor} columns {', '.join(chosen)} have different units "
                 f"({', '.join(sorted(units))}); rename them or convert the file"
             )
-        sensors[sensor] = Channels(chosen, units.pop() if units else None)
+        sensors[sensor] = Channels(chosen, min(units) if units else None, axes)
+    gyro, accel = sensors["gyro"], sensors["accel"]
+    shared = set(gyro.columns) & set(accel.columns) if gyro and accel else set()
+    if shared:
+        raise InputError(
+            f"{label}: the column {sorted(shared)[0]!r} is named for both the gyro and the "
+            "accelerometer; give --gyro-columns and --accel-columns different columns"
+        )
     if sensors["gyro"] is None and sensors["accel"] is None:
-        partial = f" (incomplete: {'; '.join(incomplete)})" if incomplete else ""
+        found = f" (incomplete: {'; '.join(incomplete)})" if incomplete else ""
         raise LogError(
-            f"{label}: no gyro or accelerometer columns{partial} among {found_names(names)}; "
+            f"{label}: no gyro or accelerometer columns{found} among {found_names(names)}; "
             f"pass {COLUMN_OPTION['gyro']} and/or {COLUMN_OPTION['accel']}"
         )
     if incomplete:
         warnings.append(f"ignored incomplete axis columns: {'; '.join(incomplete)}")
     return Selection(time, time_unit, sensors["gyro"], sensors["accel"], tuple(warnings))
+
+
+def _axes_of(chosen: tuple[str, ...], sensor: Sensor, parsed: dict[str, _Name]) -> tuple[str, ...]:
+    """Which axis each chosen column is: what the names say (``gz`` alone is z) when they name
+    distinct axes of the sensor, else x, y, z in order."""
+    said = [parsed[c] if c in parsed else _parse_name(c) for c in chosen]
+    axes = tuple(n.axis for n in said)
+    if all(n.kind == sensor for n in said) and len(set(axes)) == len(axes):
+        return axes
+    return AXES[: len(chosen)]

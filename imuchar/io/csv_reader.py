@@ -41,6 +41,8 @@ def read_csv(
     accel_unit: AccelUnit | None = None,
     rate_hz: float | None = None,
     time_unit: TimeUnit | None = None,
+    gyro_scale: float | None = None,
+    accel_scale: float | None = None,
 ) -> ImuLog:
     """Read a CSV log (comma, tab, semicolon or space separated, header on the first line).
 
@@ -51,27 +53,37 @@ def read_csv(
     time_column : str, optional
         Column of time stamps; default: the first column named ``t``, ``time``, ``timestamp``,
         ``stamp``... (with an optional unit: ``time_s``, ``timestamp_ns``, ``t [ms]``).
-    gyro_columns, accel_columns : sequence of 3 str, optional
-        Columns of the x, y, z axes; default: the first complete family among ``gyro_x``,
-        ``gx``, ``wx``, ``omega_x``, ``gyr_x``, ``angular_velocity.x``... and ``accel_x``,
-        ``acc_x``, ``ax``, ``a_x``, ``linear_acceleration.x``...  Either sensor may be absent.
-    gyro_unit : {"rad/s", "deg/s"}, optional
-        Unit of the gyro columns; default: the unit in their names, else rad/s.
-    accel_unit : {"m/s^2", "g"}, optional
-        Unit of the accelerometer columns (g = 9.80665 m/s^2); default: the unit in their
-        names, else m/s^2.
+    gyro_columns, accel_columns : sequence of 1 to 3 str, optional
+        Columns of the x, y, z axes (or of fewer axes: one column for a single-axis log; each
+        column's axis is the one its name says, ``gz`` is z, else x, y, z in order); default:
+        the first complete family among ``gyro_x``, ``gx``, ``wx``, ``omega_x``, ``gyr_x``,
+        ``angular_velocity.x``... and ``accel_x``, ``acc_x``, ``ax``, ``a_x``,
+        ``linear_acceleration.x``..., else the family of the most axes.  Either sensor may be
+        absent.
+    gyro_unit : str, optional
+        Unit of the gyro columns: ``rad/s``, ``deg/s``, or any angle per time pint reads
+        (``mrad/s``, ``rpm``, ``deg/h``); default: the unit in their names, else rad/s.
+    accel_unit : str, optional
+        Unit of the accelerometer columns: ``m/s^2``, ``g`` (9.80665 m/s^2), ``mg``, ``ft/s^2``
+        or any acceleration pint reads; default: the unit in their names, else m/s^2.
     rate_hz : float, optional
         Sample rate, Hz, for a file without a time column (then ``t = k / rate_hz``).  When the
         file has a time column, the column is used and ``rate_hz`` only checked against it.
     time_unit : {"s", "ms", "us", "ns"}, optional
         Unit of the time column; default: the unit in its name, else nanoseconds when the
-        stamps are integers whose median step is at least 1000, else seconds.
+        stamps are integers whose median step is at least 1000, else seconds.  Text stamps in
+        ISO 8601 (``2024-03-01T12:00:00.005Z``, with or without a zone, ``T`` or a space) are
+        read as date and time, in seconds from the first.
+    gyro_scale, accel_scale : float, optional
+        Factor applied to the raw values before the unit (``--gyro-scale``): the unit per count
+        of a log of raw sensor counts (LSB), e.g. 0.00875 for 8.75 mdps/LSB with
+        ``gyro_unit="deg/s"``.
 
     Returns
     -------
     ImuLog
-        Sensors in SI units (float64, shape (n, 3)), time in float64 s sorted, without repeated
-        stamps, and ``warnings`` for sorting, duplicates, gaps and dropped lines.
+        Sensors in SI units (float64, shape (n, k) for k axes), time in float64 s sorted,
+        without repeated stamps, and ``warnings`` for sorting, duplicates, gaps and dropped lines.
 
     Raises
     ------
@@ -83,7 +95,8 @@ def read_csv(
         If the file is empty, has no usable columns, non-numeric, NaN or infinite samples, no
         time column and no ``rate_hz``, or time that never advances.
     InputError
-        If an option is invalid (unknown unit, not three columns, rate not positive).
+        If an option is invalid (a unit of the wrong dimension, not one to three distinct
+        columns, rate not positive).
 
     Notes
     -----
@@ -94,8 +107,9 @@ def read_csv(
     label = str(path)
     file = require_file(path)
     opts = validate_options(
-        label, time_column, gyro_columns, accel_columns, gyro_unit, accel_unit, rate_hz, time_unit
-    )
+        label, time_column, gyro_columns, accel_columns, gyro_unit, accel_unit, rate_hz, time_unit,
+        gyro_scale, accel_scale,
+    )  # fmt: skip
     scan = _scan_csv(file, label)
     sep, names, limit, unterminated = scan.sep, scan.names, scan.limit, scan.unterminated
     selection = select_columns(names, label, opts)

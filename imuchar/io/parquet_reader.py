@@ -29,6 +29,8 @@ def read_parquet(
     accel_unit: AccelUnit | None = None,
     rate_hz: float | None = None,
     time_unit: TimeUnit | None = None,
+    gyro_scale: float | None = None,
+    accel_scale: float | None = None,
 ) -> ImuLog:
     """Read a Parquet log: the same columns and options as :func:`.read_csv`.
 
@@ -40,6 +42,7 @@ def read_parquet(
     path : str or path-like
         The Parquet file.
     time_column, gyro_columns, accel_columns, gyro_unit, accel_unit, rate_hz, time_unit
+    gyro_scale, accel_scale
         As in :func:`imuchar.io.csv_reader.read_csv`.
 
     Returns
@@ -57,8 +60,9 @@ def read_parquet(
     label = str(path)
     file = require_file(path)
     opts = validate_options(
-        label, time_column, gyro_columns, accel_columns, gyro_unit, accel_unit, rate_hz, time_unit
-    )
+        label, time_column, gyro_columns, accel_columns, gyro_unit, accel_unit, rate_hz, time_unit,
+        gyro_scale, accel_scale,
+    )  # fmt: skip
     try:
         parquet = pq.ParquetFile(file)
         names = list(parquet.schema_arrow.names)

@@ -17,15 +17,14 @@ from imuchar.errors import LogError
 from imuchar.io.columns import (
     ABSURD_VALUE,
     COLUMN_OPTION,
-    SENSOR_UNITS,
     SENSORS,
     TIME_DIVISOR,
-    UNIT_SCALE,
     Selection,
     TableOptions,
     found_names,
 )
 from imuchar.io.files import require_file
+from imuchar.io.scales import sensor_unit_scale
 from imuchar.io.timing import (
     TimeAnalysis,
     _analyse_own_time,
@@ -34,7 +33,7 @@ from imuchar.io.timing import (
     timing_warnings,
     uniform_time,
 )
-from imuchar.records import ImuLog, LogSource, Sensor, SensorSeries
+from imuchar.records import AXES, ImuLog, LogSource, Sensor, SensorSeries
 
 __all__ = ["TableFormat", "build_log", "require_file"]
 
@@ -244,15 +243,19 @@ def build_log(
     sensors: dict[Sensor, SensorSeries] = {}
     for sensor in SENSORS:
         ch = selection.gyro if sensor == "gyro" else selection.accel
-        option = opts.gyro_unit if sensor == "gyro" else opts.accel_unit
+        option = opts.unit_of(sensor)
         if ch is None:
             continue
-        if option is not None and ch.unit is not None and option != ch.unit:
+        factor = 1.0 if option is None else sensor_unit_scale(option, sensor)
+        said = 1.0 if ch.unit is None else sensor_unit_scale(ch.unit, sensor)
+        if option is not None and ch.unit is not None and factor != said:
             raise LogError(
                 f"{label}: the {sensor} columns say {ch.unit} but --{sensor}-unit is {option}; "
                 f"pass --{sensor}-unit {ch.unit}, or rename the columns"
             )
-        unit = option or ch.unit or SENSOR_UNITS[sensor][0]
+        factor = said if option is None else factor
+        assert factor is not None  # the options and the names were checked
+        factor *= opts.scale_of(sensor) or 1.0
         data = _block_of(values, ch.columns, n_rows)
         if data is None:
             data = np.empty((n_rows, len(ch.columns)), dtype=np.float64)
@@ -261,14 +264,15 @@ def build_log(
         for c in ch.columns:
             values.pop(c, None)
             columns.pop(c, None)
-        if UNIT_SCALE[unit] != 1.0:
-            data *= UNIT_SCALE[unit]
+        if factor != 1.0:
+            data *= factor
         sensors[sensor] = SensorSeries(
             sensor=sensor,
             time_s=analysis.time_s,
             data=analysis.take(data),
             timing=analysis.timing,
             columns=tuple(str(c).strip() for c in ch.columns),
+            axes=None if ch.axes == AXES else ch.axes,
         )
     return ImuLog(
         source=LogSource(path=label, format=fmt, topic=None, time_source=time_source),

@@ -9,7 +9,6 @@ gravity here (``g_0``, 9.80665 m/s^2).
 
 from __future__ import annotations
 
-import functools
 import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
@@ -98,12 +97,12 @@ _WHAT: dict[tuple[int, float, float], str] = {
 }
 
 
-@functools.cache
 def registry() -> pint.UnitRegistry[Any]:
-    """The one pint registry (built on first use: it takes about half a second)."""
-    import pint
+    """The one pint registry (built on first use: it takes about half a second); the same
+    one that reads the units of a log's samples (:func:`imuchar.io.scales.registry`)."""
+    from imuchar.io.scales import registry as shared
 
-    return pint.UnitRegistry()
+    return shared()
 
 
 _SQRT = re.compile(r"sqrt\(([^()]*)\)")

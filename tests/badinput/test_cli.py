@@ -33,7 +33,13 @@ CONFLICTS = [
     ("mcap", ["--time-column", "t"], "log.mcap", "--time-column applies to CSV and Parquet"),
     ("mcap", ["--rate", "100"], "log.mcap", "--rate applies to CSV and Parquet logs"),
     ("csv", ["--time", "log"], "log.csv", "--time applies to ROS and MCAP logs"),
-    ("csv", ["--gyro-columns", "gx,gy"], "--gyro-columns", "give three column names"),
+    ("csv", ["--gyro-columns", "gx,gy,gz,gx"], "--gyro-columns", "give one to three column names"),
+    (
+        "csv",
+        ["--gyro-columns", "gyro_x,gyro_x,gyro_x"],
+        "--gyro-columns",
+        "names the column 'gyro_x' more than once; give each axis its own column",
+    ),
     ("gyro", ["--kalibr", "{tmp}/imu.yaml"], "gyro_only", "has no accel samples"),
     ("gyro", ["--sensor", "accel"], "gyro_only", "has no accel samples"),
 ]

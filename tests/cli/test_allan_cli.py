@@ -101,7 +101,8 @@ def test_explicit_taus_and_slopes(log_path: Path, tmp_path: Path) -> None:
         (["allan", "{log}", "--taus", "weekly"], "--taus 'weekly'"),
         (["allan", "{log}", "--plot", "{tmp}/a.jpg"], "unknown format .jpg"),
         (["allan", "{log}", "--json", "{tmp}/no/such/dir/a.json"], "does not exist"),
-        (["allan", "{log}", "--gyro-columns", "a,b"], "three column names"),
+        (["allan", "{log}", "--gyro-columns", "a,b,c,d"], "one to three column names"),
+        (["allan", "{log}", "--gyro-columns", "gyro_x,gyro_x,gyro_x"], "more than once"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_1(
@@ -190,3 +191,45 @@ def test_jobs_is_the_processes_of_one_log_and_the_logs_at_once_of_several(
     seen.clear()
     assert run("allan", str(log_path), str(log_path))[0] == 0  # several: one at a time
     assert seen == [("read", 5), ("analyse", 5)] * 2
+
+
+def test_a_single_axis_log_is_analysed_end_to_end(log_path: Path, tmp_path: Path) -> None:
+    import pandas as pd
+
+    frame = pd.read_parquet(log_path)
+    one = tmp_path / "z.csv"
+    frame[["t", "gyro_z"]].to_csv(one, index=False)
+    out = tmp_path / "z.json"
+    code, stdout, stderr = run("allan", str(one), "--json", str(out))
+    assert code == 0, stderr
+    assert "gyro_z" in stdout and "gyro_x" not in stdout
+    doc = json.loads(out.read_text())
+    assert [c["name"] for c in doc["channels"]] == ["gyro_z"]
+    # named with the option, from a log of three axes: one channel, named by its axis
+    code, stdout, _ = run("allan", str(log_path), "--gyro-columns", "gyro_y", "--sensor", "gyro")
+    assert code == 0 and "gyro_y" in stdout and "gyro_x" not in stdout
+
+
+def test_a_unit_of_the_wrong_dimension_is_a_usage_error(log_path: Path) -> None:
+    code, _, stderr = run("allan", str(log_path), "--gyro-unit", "m/s")
+    assert code == 2
+    assert "--gyro-unit" in stderr and "not an angular rate" in stderr and "mrad/s" in stderr
+    code, _, stderr = run("allan", str(log_path), "--accel-unit", "deg/s")
+    assert code == 2 and "not an acceleration" in stderr
+
+
+def test_milliradians_and_a_raw_scale_give_the_si_curve(log_path: Path, tmp_path: Path) -> None:
+    import pandas as pd
+
+    frame = pd.read_parquet(log_path)[["t", "gyro_x", "gyro_y", "gyro_z"]]
+    scaled = frame.copy()
+    scaled[["gyro_x", "gyro_y", "gyro_z"]] *= 1000.0 / 4.0  # mrad/s in counts of 4 mrad/s
+    path = tmp_path / "counts.csv"
+    scaled.to_csv(path, index=False, float_format="%.17g")
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    assert run("allan", str(log_path), "--sensor", "gyro", "--json", str(a))[0] == 0
+    args = ("--gyro-unit", "mrad/s", "--gyro-scale", "4", "--json", str(b))
+    code, _, stderr = run("allan", str(path), *args)
+    assert code == 0, stderr
+    first, second = (json.loads(p.read_text())["channels"] for p in (a, b))
+    np.testing.assert_allclose(first[0]["adev"], second[0]["adev"], rtol=1e-9)

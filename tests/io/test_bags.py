@@ -120,8 +120,14 @@ def test_a_driver_that_logs_deg_s_and_g_is_converted_on_request(
     assert back.gyro is not None and back.accel is not None
     np.testing.assert_allclose(back.gyro.data, log.gyro.data * np.pi / 180.0, rtol=1e-15)
     np.testing.assert_allclose(back.accel.data, log.accel.data * 9.80665, rtol=1e-15)
-    with pytest.raises(InputError, match="--gyro-unit 'mrad/s': use one of rad/s, deg/s"):
-        read_log(path, gyro_unit="mrad/s")
+    milli = read_log(path, gyro_unit="mrad/s", gyro_scale=2.0, accel_unit="mg")
+    assert milli.gyro is not None and milli.accel is not None
+    np.testing.assert_allclose(milli.gyro.data, log.gyro.data * 2e-3, rtol=1e-15)
+    np.testing.assert_allclose(milli.accel.data, log.accel.data * 9.80665e-3, rtol=1e-15)
+    with pytest.raises(InputError, match=r"--gyro-unit 'm/s' is not an angular rate"):
+        read_log(path, gyro_unit="m/s")
+    with pytest.raises(InputError, match=r"--accel-scale must be a finite number other than 0"):
+        read_log(path, accel_scale=0.0)
 
 
 def test_messy_stamps_are_sorted_deduplicated_and_gaps_found(tmp_path: Path) -> None:

@@ -131,9 +131,9 @@ def test_unit_in_name_conflicting_with_option_is_an_error(tmp_path: Path) -> Non
 
 
 def test_unknown_unit_in_a_name_is_an_error(tmp_path: Path) -> None:
-    names = ["t", "gx [rpm]", "gy [rpm]", "gz [rpm]"]
+    names = ["t", "gx [bogus/s]", "gy [bogus/s]", "gz [bogus/s]"]
     path = write_csv(tmp_path / "log.csv", names, stamped()[:, :4])
-    with pytest.raises(LogError, match=r"unit 'rpm'.*--gyro-unit rad/s or deg/s") as info:
+    with pytest.raises(LogError, match=r"unit 'bogus/s'.*--gyro-unit with a unit such as") as info:
         read_log(path)
     assert str(path) in message(info)
     log = read_log(path, gyro_unit="deg/s")  # the option says what the unit is
@@ -160,15 +160,18 @@ def test_named_column_that_does_not_exist(tmp_path: Path) -> None:
     assert str(path) in message(info)
     with pytest.raises(LogError, match=r"no column 'clock'.*--time-column NAME"):
         read_log(path, time_column="clock")
-    with pytest.raises(InputError, match="--gyro-columns needs three column names"):
-        read_log(path, gyro_columns=("gx", "gy"))
+    with pytest.raises(InputError, match="--gyro-columns needs one to three column names"):
+        read_log(path, gyro_columns=("gx", "gy", "gz", "t"))
 
 
 @pytest.mark.parametrize(
     ("options", "option"),
     [
-        ({"gyro_unit": "rpm"}, "--gyro-unit rad/s or deg/s"),
-        ({"accel_unit": "m/s2"}, r"--accel-unit m/s\^2 or g"),
+        ({"gyro_unit": "m/s"}, "--gyro-unit 'm/s' is not an angular rate .*such as rad/s"),
+        ({"accel_unit": "deg/s"}, r"--accel-unit 'deg/s' is not an acceleration .*m/s\^2"),
+        ({"accel_unit": "kg"}, r"--accel-unit 'kg' is not an acceleration"),
+        ({"gyro_scale": 0.0}, r"--gyro-scale must be a finite number other than 0"),
+        ({"gyro_columns": ("gx", "GX")}, r"--gyro-columns names the column 'GX' more than once"),
         ({"rate_hz": -3.0}, "--rate must be a positive number"),
         ({"rate_hz": "fast"}, "--rate must be a positive number"),
     ],
@@ -178,3 +181,110 @@ def test_bad_options(tmp_path: Path, options: dict[str, Any], option: str) -> No
     with pytest.raises(InputError, match=option) as info:
         read_log(path, **options)
     assert str(path) in message(info)
+
+
+# --- fewer than three axes, and units beyond rad/s, deg/s, m/s^2, g ------------------------
+
+
+def test_a_single_axis_is_read_and_named_by_its_axis(tmp_path: Path) -> None:
+    rows = stamped()
+    path = write_csv(tmp_path / "log.csv", ["t", "gyro_z"], rows[:, :2])
+    log = read_log(path)  # detected: the only gyro column, the z axis
+    assert gyro_of(log).data.shape == (50, 1) and log.accel is None
+    assert gyro_of(log).channel_names == ("gyro_z",)
+    assert not any("incomplete" in w for w in log.warnings)
+    np.testing.assert_array_equal(gyro_of(log).data[:, 0], rows[:, 1])
+    # named with the option: the name says the axis, else the first one (x)
+    names = ["t", "gz", "rate"]
+    path = write_csv(tmp_path / "named.csv", names, rows[:, :3])
+    assert gyro_of(read_log(path, gyro_columns="gz")).channel_names == ("gyro_z",)
+    assert gyro_of(read_log(path, gyro_columns=["rate"])).channel_names == ("gyro_x",)
+
+
+def test_two_axes_are_read_in_their_order(tmp_path: Path) -> None:
+    rows = stamped()
+    names = ["t", "gy", "gz", "ax", "ay", "az"]
+    log = read_log(write_csv(tmp_path / "log.csv", names, rows[:, :6]))
+    assert gyro_of(log).channel_names == ("gyro_y", "gyro_z")
+    assert log.accel is not None and log.accel.channel_names == ("accel_x", "accel_y", "accel_z")
+    np.testing.assert_array_equal(gyro_of(log).data, rows[:, 1:3])
+    given = read_log(tmp_path / "log.csv", gyro_columns="gz,gy")
+    assert gyro_of(given).channel_names == ("gyro_z", "gyro_y")
+    np.testing.assert_array_equal(gyro_of(given).data, rows[:, [2, 1]])
+
+
+def test_a_complete_family_is_preferred_to_a_partial_one(tmp_path: Path) -> None:
+    rows = np.column_stack([stamped(), samples(50, 3)[:, :1]])
+    names = ["t", "wz", "gx", "gy", "gz", "ax", "ay", "az"]
+    log = read_log(write_csv(tmp_path / "log.csv", names, rows))
+    assert gyro_of(log).columns == ("gx", "gy", "gz")
+    assert any("ignored incomplete axis columns: wz" in w for w in log.warnings)
+
+
+def test_a_column_named_twice_is_refused_in_one_line(tmp_path: Path) -> None:
+    path = write_csv(tmp_path / "log.csv", ["t", "gyro_x", "gyro_y", "gyro_z"], stamped()[:, :4])
+    with pytest.raises(InputError) as info:
+        read_log(path, gyro_columns="gyro_x,gyro_x,gyro_x")
+    text = message(info)
+    assert str(path) in text and "--gyro-columns names the column 'gyro_x' more than once" in text
+    assert "give each axis its own column" in text
+    with pytest.raises(InputError, match="named for both the gyro and the accelerometer"):
+        read_log(path, gyro_columns="gyro_x", accel_columns="gyro_x,gyro_y")
+
+
+@pytest.mark.parametrize(
+    ("unit", "per_unit"),
+    [
+        ("mrad/s", 1e-3),
+        ("deg/s", np.pi / 180.0),
+        ("deg/h", np.pi / 180.0 / 3600.0),
+        ("rpm", 2.0 * np.pi / 60.0),
+        ("rad/s", 1.0),
+    ],
+)
+def test_gyro_units_that_pint_reads(tmp_path: Path, unit: str, per_unit: float) -> None:
+    rows = stamped()
+    path = write_csv(tmp_path / "log.csv", ["t", "gx", "gy", "gz"], rows[:, :4])
+    log = read_log(path, gyro_unit=unit)
+    np.testing.assert_allclose(gyro_of(log).data, rows[:, 1:4] * per_unit, rtol=1e-14)
+    # the same unit in the column names
+    named = write_csv(
+        tmp_path / "named.csv", ["t", *(f"g{a} [{unit}]" for a in "xyz")], rows[:, :4]
+    )
+    np.testing.assert_allclose(gyro_of(read_log(named)).data, rows[:, 1:4] * per_unit, rtol=1e-14)
+
+
+@pytest.mark.parametrize(
+    ("unit", "per_unit"),
+    [("mg", G * 1e-3), ("ug", G * 1e-6), ("g", G), ("ft/s^2", 0.3048), ("m/s^2", 1.0)],
+)
+def test_accel_units_that_pint_reads(tmp_path: Path, unit: str, per_unit: float) -> None:
+    rows = stamped()
+    path = write_csv(tmp_path / "log.csv", ["t", "ax", "ay", "az"], rows[:, :4])
+    log = read_log(path, accel_unit=unit)
+    assert log.accel is not None
+    np.testing.assert_allclose(log.accel.data, rows[:, 1:4] * per_unit, rtol=1e-14)
+
+
+def test_raw_counts_are_scaled_before_the_unit(tmp_path: Path) -> None:
+    counts = np.column_stack([np.arange(50) / 100.0, np.round(stamped()[:, 1:7] * 1000)])
+    names = ["t", "gx", "gy", "gz", "ax", "ay", "az"]
+    path = write_csv(tmp_path / "log.csv", names, counts)
+    log = read_log(path, gyro_scale=0.00875, gyro_unit="deg/s", accel_scale=0.061, accel_unit="mg")
+    assert log.accel is not None
+    np.testing.assert_allclose(
+        gyro_of(log).data, counts[:, 1:4] * 0.00875 * np.pi / 180.0, rtol=1e-14
+    )
+    np.testing.assert_allclose(log.accel.data, counts[:, 4:7] * 0.061e-3 * G, rtol=1e-14)
+    # a scale without a unit is in SI
+    np.testing.assert_allclose(
+        gyro_of(read_log(path, gyro_scale=2.0)).data, counts[:, 1:4] * 2.0, rtol=1e-15
+    )
+
+
+def test_a_unit_in_the_names_that_the_option_contradicts(tmp_path: Path) -> None:
+    names = ["t", "gx [mrad/s]", "gy [mrad/s]", "gz [mrad/s]"]
+    path = write_csv(tmp_path / "log.csv", names, stamped()[:, :4])
+    with pytest.raises(LogError, match=r"say mrad/s but --gyro-unit is deg/s; pass --gyro-unit"):
+        read_log(path, gyro_unit="deg/s")
+    assert read_log(path, gyro_unit="mrad/s").gyro is not None

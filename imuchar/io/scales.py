@@ -1,0 +1,161 @@
+"""The units of a log's sensor samples: a unit's name to its factor to SI.
+
+The usual units (rad/s, deg/s, m/s^2, g...) come from a table; any other name is read with
+pint (``mrad/s``, ``rpm``, ``ft/s^2``, ``mg``), built on first use, as
+:mod:`imuchar.spec.quantities` reads the figures of a datasheet, and checked for its dimension:
+an angle per time for a gyro, a length per time squared for an accelerometer.  As in
+datasheets, ``g``, ``mg`` and ``ug`` are standard gravity (9.80665 m/s^2) and its fractions,
+never grams.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import re
+from typing import TYPE_CHECKING, Any
+
+from imuchar.errors import InputError
+from imuchar.records import SI_UNIT, Sensor
+from imuchar.units import DEG, STANDARD_GRAVITY
+
+if TYPE_CHECKING:
+    import pint
+
+__all__ = ["UNIT_EXAMPLES", "registry", "sensor_unit_scale", "unit_key"]
+
+#: SI per unit of the usual spellings, after :func:`unit_key`.
+_KNOWN: dict[Sensor, dict[str, float]] = {
+    "gyro": {
+        **dict.fromkeys(("rad/s", "rad_s", "rads-1", "rad/sec", "rads"), 1.0),
+        **dict.fromkeys(("deg/s", "deg_s", "degs-1", "deg/sec", "dps", "degps"), DEG),
+        **dict.fromkeys(("mrad/s", "mrad_s", "mrads-1"), 1e-3),
+    },
+    "accel": {
+        **dict.fromkeys(("m/s2", "m_s2", "m_s_2", "ms-2", "mps2", "m/s/s", "m/sec2"), 1.0),
+        "g": STANDARD_GRAVITY,
+        "mg": 1e-3 * STANDARD_GRAVITY,
+        "ug": 1e-6 * STANDARD_GRAVITY,
+    },
+}
+#: Units to suggest in messages, per sensor.
+UNIT_EXAMPLES: dict[Sensor, str] = {
+    "gyro": "rad/s, deg/s, mrad/s or rpm",
+    "accel": "m/s^2, g, mg or ft/s^2",
+}
+_DIMENSION: dict[Sensor, tuple[str, str]] = {
+    "gyro": ("an angular rate", "angle/time"),
+    "accel": ("an acceleration", "length/time^2"),
+}
+_GRAVITY = re.compile(r"(?<![A-Za-z_])([unm]?)g(?![A-Za-z_0-9])")
+_SHORT = {"dps": "deg/s", "dph": "deg/h"}
+
+
+def unit_key(text: str) -> str:
+    """A unit's spelling made comparable: lower case, ``°`` as deg, no spaces, ``^`` or ``*``."""
+    key = str(text).strip().lower().replace("°", "deg").replace("²", "2")
+    key = key.replace("µ", "u").replace("μ", "u")
+    return re.sub(r"[\s^*]", "", key)
+
+
+@functools.cache
+def registry() -> pint.UnitRegistry[Any]:
+    """The one pint registry of imuchar (built on first use: it takes about half a second)."""
+    import pint
+
+    return pint.UnitRegistry()
+
+
+def _pint_text(text: str) -> str:
+    out = str(text).strip().replace("µ", "u").replace("μ", "u").replace("°", "deg")
+    out = out.replace("^", "**").replace("²", "**2")
+    out = _SHORT.get(out.lower(), out)
+    return _GRAVITY.sub(r"\1g_0", out)
+
+
+def _pint_scale(text: str, sensor: Sensor) -> float | None:
+    """SI per unit of ``text`` read with pint; None if pint cannot read it or the dimension
+    is wrong."""
+    if not text.strip():
+        return None
+    ureg = registry()
+    try:
+        q = ureg.Quantity(1.0, _pint_text(text))
+        base = q.to_base_units()
+    except Exception:  # pint raises many kinds (undefined unit, syntax, tokenize)
+        return None
+    items: dict[str, Any] = dict(base.unit_items())
+    dims: dict[str, Any] = dict(q.dimensionality)
+    angle = float(items.get("radian", 0.0))
+    length = float(dims.get("[length]", 0.0))
+    time = float(dims.get("[time]", 0.0))
+    others = set(dims) - {"[length]", "[time]"}
+    wanted = (1.0, 0.0, -1.0) if sensor == "gyro" else (0.0, 1.0, -2.0)
+    if others or (angle, length, time) != wanted:
+        return None
+    try:
+        factor = float(q.to(SI_UNIT[sensor].replace("^", "**")).magnitude)
+    except Exception:  # pint's DimensionalityError
+        return None
+    return factor if math.isfinite(factor) and factor > 0.0 else None
+
+
+def sensor_unit_scale(unit: str, sensor: Sensor, *, pint_fallback: bool = True) -> float | None:
+    """SI per unit of a sensor unit (rad/s or m/s^2 per ``unit``), or None if it is not one.
+
+    Parameters
+    ----------
+    unit : str
+        A unit's name: ``deg/s``, ``mrad/s``, ``rpm``, ``g``, ``mg``, ``ft/s^2``...
+    sensor : {"gyro", "accel"}
+        Whose unit it is: an angle per time, or a length per time squared.
+    pint_fallback : bool
+        Read names the table does not know with pint (about half a second the first time).
+
+    Returns
+    -------
+    float or None
+        The factor (``1 deg/s`` -> ``0.01745``), or None for a name that is not a unit of the
+        sensor's dimension.
+
+    Examples
+    --------
+    >>> sensor_unit_scale("deg/s", "gyro") == DEG, sensor_unit_scale("mg", "accel")
+    (True, 0.00980665)
+    """
+    known = _KNOWN[sensor].get(unit_key(unit))
+    if known is not None or not pint_fallback:
+        return known
+    return _pint_scale(unit, sensor)
+
+
+def require_sensor_unit(unit: str, sensor: Sensor, label: str) -> float:
+    """:func:`sensor_unit_scale`, or an :class:`~imuchar.errors.InputError` naming the option.
+
+    Raises
+    ------
+    InputError
+        "--gyro-unit 'm/s': not an angular rate (angle/time); use e.g. rad/s, deg/s..."
+    """
+    scale = sensor_unit_scale(unit, sensor)
+    if scale is None:
+        what, needs = _DIMENSION[sensor]
+        raise InputError(
+            f"{label}: --{sensor}-unit {unit!r} is not {what} ({needs}) that imuchar reads; "
+            f"pass a unit such as {UNIT_EXAMPLES[sensor]}"
+        )
+    return scale
+
+
+def require_scale(value: Any, sensor: Sensor, label: str) -> float:
+    """A raw-value scale factor (``--gyro-scale``): a finite number, not zero."""
+    try:
+        scale = float(value)
+    except (TypeError, ValueError):
+        scale = math.nan
+    if isinstance(value, bool) or not math.isfinite(scale) or scale == 0.0:
+        raise InputError(
+            f"{label}: --{sensor}-scale must be a finite number other than 0 (the unit per raw "
+            f"count, e.g. 0.00875 for 8.75 mdps/LSB with --{sensor}-unit deg/s), got {value!r}"
+        )
+    return scale
