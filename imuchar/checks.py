@@ -35,10 +35,17 @@ CLIP_SIGMAS = 6.0
 #: An extreme held by this many times more samples than the nearest value inside it is a
 #: pile-up at the sensor's range, even when the range is inside the noise.
 PILE_UP = 10
+#: Beyond :data:`CLIP_SIGMAS`, an extreme is clipping only when it holds this many times more
+#: samples than the band of one robust sigma just inside it: a sensor pinned at its range
+#: piles its samples at one value, while a thin tail of a few samples (vibration, a heavy-
+#: tailed noise) spreads them over the values near its largest one.
+TAIL_PILE = 3
 #: At most this many points estimate a robust sigma (a strided subsample: the median of
 #: absolute deviations of 16,384 points is within about 1 % of the whole's, which the
 #: thresholds do not need, and it keeps the checks cheap on long logs).
 _SIGMA_POINTS = 1 << 14
+#: Rows of the subsample averaged together for the gravity check: a stretch of the log.
+_STRETCH_ROWS = 64
 #: Residuals thresholded at a time (cache-sized).
 _BLOCK = 1 << 15
 
@@ -175,9 +182,11 @@ def channel_clipping(
     """The warning for one channel that sits at its extreme in a run of samples, or None.
 
     An extreme held by 3 or more samples is clipping when it lies beyond
-    :data:`CLIP_SIGMAS` robust sigmas from the median (knocks that drove the sensor to its
-    range), or when it is a pile-up: at least 0.1 % of the samples, and
-    :data:`PILE_UP` times as many as the nearest value inside it (a range inside the noise).
+    :data:`CLIP_SIGMAS` robust sigmas from the median and holds :data:`TAIL_PILE` times as
+    many samples as the band of one robust sigma just inside it (knocks that drove the sensor
+    to its range, and stayed there; a thin tail of samples near the extreme is not), or when
+    it is a pile-up: at least 0.1 % of the samples, and :data:`PILE_UP` times as many as the
+    nearest value inside it (a range inside the noise).
 
     Parameters
     ----------
@@ -203,7 +212,12 @@ def channel_clipping(
         if count < 3:
             continue
         if abs(value - centre) > CLIP_SIGMAS * sigma:
-            lines.append(f"{count} samples at its {label} {value:.6g} {unit}")
+            if label == "maximum":
+                band = np.count_nonzero((y < value) & (y >= value - sigma))
+            else:
+                band = np.count_nonzero((y > value) & (y <= value + sigma))
+            if count >= TAIL_PILE * max(1, int(band)):
+                lines.append(f"{count} samples at its {label} {value:.6g} {unit}")
         elif count >= max(10, n // 1000):
             inside = y[y < value] if label == "maximum" else y[y > value]
             if inside.size == 0:
@@ -253,26 +267,44 @@ def _gyro_units(series: SensorSeries) -> list[str]:
     return [
         f"{what} on what should be a still IMU, which reads well under {GYRO_MEAN_LIMIT} "
         f"rad/s ({GYRO_MEAN_LIMIT / DEG:.0f} deg/s): is the log in deg/s? pass "
-        "--gyro-unit deg/s if so"
+        "--gyro-unit deg/s if so, or the log's unit (--gyro-unit mrad/s, rpm...), and "
+        "--gyro-scale X for raw counts"
     ]
 
 
+def gravity_norm(series: SensorSeries) -> float:
+    """The size of the specific force a still accelerometer reads (gravity's), m/s^2.
+
+    The median, over stretches of :data:`_STRETCH_ROWS` rows of :func:`_rows`, of the norm of
+    each stretch's mean vector: averaged within a stretch, the noise does not bias the norm,
+    and a log pooled from several orientations (each still, each holding 1 g) still gives 1 g,
+    where the norm of the whole log's mean vector is smaller.
+    """
+    rows = _rows(series)
+    blocks = np.array_split(rows, max(1, rows.shape[0] // _STRETCH_ROWS))
+    means = np.array([b.mean(axis=0) for b in blocks])
+    return median(np.linalg.norm(means, axis=1))
+
+
 def _accel_units(series: SensorSeries) -> list[str]:
-    norm = float(np.linalg.norm(_rows(series).mean(axis=0)))
+    norm = gravity_norm(series)
     g = STANDARD_GRAVITY
     if abs(norm - g) <= GRAVITY_TOLERANCE * g:
         return []
-    start = f"the accelerometer's mean vector has norm {norm:.4g} m/s^2, not gravity's 9.81"
+    start = f"the accelerometer's still stretches have norm {norm:.4g} m/s^2, not gravity's 9.81"
     if abs(norm - 1.0) <= GRAVITY_TOLERANCE:
         return [f"{start}: is the log in g? pass --accel-unit g if so"]
     if abs(norm - 1000.0) <= 1000.0 * GRAVITY_TOLERANCE:
-        return [f"{start}: is the log in mg? convert it to m/s^2 or g first"]
+        return [f"{start}: is the log in mg? pass --accel-unit mg if so"]
     if norm < 0.1 * g:
         return [
             f"{start}: gravity seems removed (linear acceleration); the noise terms are "
             "unaffected, but the mean is not a bias"
         ]
-    return [f"{start}: moving, miscalibrated, or in another unit?"]
+    return [
+        f"{start}: moving, miscalibrated, or in another unit? pass the log's unit "
+        "(--accel-unit g, mg, ft/s^2...), and --accel-scale X for raw counts"
+    ]
 
 
 def spike_warning(spikes: Spikes, rate_hz: float, removed: bool) -> str | None:

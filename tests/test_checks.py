@@ -114,3 +114,48 @@ def test_analysis_reports_and_removes_spikes() -> None:
     assert removed.channels[0].spikes_removed
     assert removed.channels[0].curve.deviation[0] < kept.channels[0].curve.deviation[0]
     assert not removed.channels[1].spikes_removed
+
+
+def test_a_thin_tail_near_the_maximum_is_not_clipping() -> None:
+    """Issue: 5-6 samples of a tail near (not piled at) the largest value were reported as
+    saturation.  A thin tail spreads over the values near its top; a pinned sensor piles its
+    samples at one value."""
+    rng = np.random.default_rng(7)
+    lsb = 0.002
+    y = rng.normal(0.0, 0.01, 50_000)
+    tail = rng.normal(0.09, 0.004, 6)  # 9 sigma out, a Gaussian spread of 6 samples
+    y[rng.choice(y.size, 6, replace=False)] = tail
+    assert clipping(_series(y)) == []
+    q = np.round(y / lsb) * lsb  # quantized: several of the tail's samples share its top value
+    q[np.argsort(q)[-6:]] = [0.084, 0.088, 0.090, 0.094, 0.094, 0.094]  # 3 at the top, 3 near
+    assert np.count_nonzero(q == q.max()) == 3 and np.count_nonzero(q >= q.max() - 0.01) == 6
+    assert clipping(_series(q)) == []
+    # real clipping in the same noise is still caught: knocks that pin the axis at 19.6
+    for start in (10_000, 30_000):
+        q[start - 1], q[start : start + 8], q[start + 8] = 9.0, 19.6, 11.0  # in and out
+    lines = clipping(_series(q))
+    assert len(lines) == 1 and "16 samples at its maximum 19.6 m/s^2" in lines[0]
+
+
+def test_gravity_pooled_from_two_orientations_is_one_g() -> None:
+    """Issue: a log of two still orientations (z up, then x up) has a mean vector of norm
+    g / sqrt(2); each stretch still reads 1 g, so the units are right."""
+    log = _still()
+    assert log.accel is not None
+    data = log.accel.data.copy()
+    half = data.shape[0] // 2
+    data[half:] = data[half:][:, [2, 1, 0]]  # turned: gravity on x
+    assert np.linalg.norm(data.mean(axis=0)) < 0.75 * 9.80665
+    turned = dataclasses.replace(log, accel=dataclasses.replace(log.accel, data=data))
+    assert unit_warnings(turned) == []
+    # in g, the two orientations still say: is the log in g?
+    in_g = dataclasses.replace(log, accel=dataclasses.replace(log.accel, data=data / 9.80665))
+    (line,) = unit_warnings(in_g)
+    assert "norm 1 m/s^2" in line and "pass --accel-unit g" in line
+
+
+def test_the_unit_hints_name_the_unit_and_scale_options() -> None:
+    (gyro,) = unit_warnings(_still(gyro_scale=1000.0))  # mrad/s logged as rad/s
+    assert "--gyro-unit mrad/s" in gyro and "--gyro-scale X" in gyro
+    (accel,) = unit_warnings(_still(accel_scale=3.0))
+    assert "--accel-unit g, mg" in accel and "--accel-scale X" in accel
