@@ -327,3 +327,21 @@ def test_bad_simulate_arguments(
     kwargs = {"gyro": NoiseModel(), **kwargs}
     with pytest.raises(ImucharError, match=words):
         simulate(*args, **kwargs)  # type: ignore[arg-type]
+
+
+# --- the package's front door -------------------------------------------------------------
+
+
+def test_every_name_of_the_former_module_is_still_importable() -> None:
+    import imuchar
+    import imuchar.simulate as package
+
+    former = ["CONSUMER_ACCEL", "CONSUMER_GYRO", "FLICKER_FLOOR", "TERMS", "FloatArray",
+              "NoiseModel", "Term", "simulate", "truth", "_add_flicker", "_draw",
+              "_flicker_filter", "_FlickerFilter", "_real", "_root_seed", "_sample_count",
+              "_stream", "_MICRO_G", "_SENSOR_KEY", "_TERM_KEY"]  # fmt: skip
+    for name in former:
+        assert hasattr(package, name), name
+    for name in package.__all__:
+        assert hasattr(package, name), name
+    assert imuchar.NoiseModel is NoiseModel
