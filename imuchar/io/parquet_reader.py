@@ -34,8 +34,10 @@ def read_parquet(
 ) -> ImuLog:
     """Read a Parquet log: the same columns and options as :func:`.read_csv`.
 
-    Only the selected columns are read.  A time column of Arrow type ``timestamp`` or
-    ``duration`` is read in the unit of its type; nulls count as NaN.
+    Only the selected columns are read.  A time column of Arrow type ``timestamp`` (a pandas
+    ``datetime64`` column, with or without a zone) is read as the time since its first stamp,
+    and one of type ``duration`` as it is, each in the unit of its type; a text column of
+    ISO 8601 date-times as in CSV; nulls count as NaN.
 
     Parameters
     ----------
@@ -80,7 +82,19 @@ def read_parquet(
         ):  # the type's unit overrides names and options
             opts = replace(opts, time_unit=str(field.type.unit))
         columns[name] = _read_column(parquet, name, label, places.get(name))
+        if field.name == selection.time and pa.types.is_timestamp(field.type):
+            columns[name] = _from_first(columns[name])
     return build_log(label, "parquet", columns, selection, opts, [], unterminated=False)
+
+
+def _from_first(stamps: pd.Series) -> pd.Series:
+    """Date-time stamps (an Arrow ``timestamp``, in its unit) as the time since the first, so
+    that the seconds keep the stamps' resolution (epoch seconds in float64 are 0.24 us apart)."""
+    values = stamps.to_numpy()
+    finite = np.flatnonzero(np.isfinite(values)) if values.dtype.kind == "f" else np.arange(1)
+    if values.size == 0 or finite.size == 0:
+        return stamps
+    return pd.Series(values - values[finite[0]], copy=False)
 
 
 def _sensor_places(parquet: Any, selection: Any) -> dict[str, npt.NDArray[np.float64]]:

@@ -7,6 +7,7 @@ A table is one time column and gyro and/or accelerometer columns, chosen by
 
 from __future__ import annotations
 
+import re
 from typing import Any, Literal
 
 import numpy as np
@@ -46,7 +47,63 @@ _UNIT_SAMPLE = 1 << 16
 """The stamps' unit is told from a strided sample of about this many."""
 
 
+#: ISO 8601 date and time, as text: 2024-03-01T12:00:00.005Z, 2024-03-01 12:00:00, with or
+#: without a zone (Z, +01:00, +0100); a date alone is midnight.
+_ISO_DATETIME = re.compile(
+    r"\s*\d{4}-\d{2}-\d{2}(?:[T ]\d{2}:\d{2}(?::\d{2}(?:[.,]\d+)?)?)?"
+    r"\s*(?:Z|[+-]\d{2}(?::?\d{2})?)?\s*",
+    re.IGNORECASE,
+)
+
+
 # --- values ------------------------------------------------------------------------------
+
+
+def datetime_offsets(series: pd.Series, label: str) -> npt.NDArray[Any] | None:
+    """Nanoseconds from the first stamp of a column of date-times, or None if it is not one.
+
+    A column of date-times is a pandas ``datetime64`` column (naive, or with a zone) or text
+    in ISO 8601 (its first value decides); stamps with a zone are taken in UTC, those without
+    as they are.  The result is int64 (exact), or float64 with NaN where a stamp is empty.
+
+    Raises
+    ------
+    LogError
+        If a text stamp is not an ISO 8601 date-time.
+    """
+    if isinstance(series.dtype, pd.DatetimeTZDtype) or pd.api.types.is_datetime64_dtype(series):
+        stamps = series
+    elif series.dtype == object or pd.api.types.is_string_dtype(series):
+        first = series.first_valid_index()
+        value = None if first is None else series.loc[first]
+        if not isinstance(value, str) or not _ISO_DATETIME.fullmatch(value):
+            return None
+        text = series.str.replace(",", ".", regex=False)  # 12:00:00,005 is ISO 8601 too
+        stamps = pd.to_datetime(text, format="ISO8601", utc=True, errors="coerce")
+        wrong = (stamps.isna() & series.notna()).to_numpy()
+        if wrong.any():
+            rows = np.flatnonzero(wrong)
+            raise LogError(
+                f"{label}: column {series.name!r} holds ISO 8601 date-times, but "
+                f"{rows.size} stamp(s) are not, the first {str(series.iloc[rows[0]])!r} at data "
+                "row "
+                f"{rows[0] + 1}; fix them (e.g. 2024-03-01T12:00:00.005Z), or pass --time-column "
+                "NAME to use another column"
+            )
+    else:
+        return None
+    if isinstance(stamps.dtype, pd.DatetimeTZDtype):
+        stamps = stamps.dt.tz_convert(None)
+    moments: npt.NDArray[np.datetime64] = stamps.to_numpy(dtype="datetime64[ns]")
+    ns: npt.NDArray[np.int64] = moments.view(np.int64)
+    missing = np.isnat(moments)
+    valid = np.flatnonzero(~missing)
+    offsets: npt.NDArray[np.int64] = ns - (ns[valid[0]] if valid.size else 0)
+    if not missing.any():
+        return offsets
+    out: npt.NDArray[np.float64] = offsets.astype(np.float64)
+    out[missing] = np.nan
+    return out
 
 
 def _numbers(series: pd.Series) -> tuple[npt.NDArray[Any], npt.NDArray[np.bool_] | None]:
@@ -129,7 +186,13 @@ def build_log(
     values: dict[str, npt.NDArray[Any]] = {}
     not_number: dict[str, npt.NDArray[np.bool_]] = {}
     bad = np.zeros(n_rows, dtype=np.bool_)
+    dates = None if selection.time is None else datetime_offsets(columns[selection.time], label)
     for name, series in columns.items():
+        if name == selection.time and dates is not None:
+            values[name] = dates
+            if dates.dtype.kind == "f":
+                bad |= np.isnan(dates)
+            continue
         values[name], mask = _numbers(series)
         if mask is not None:
             not_number[name] = mask
@@ -212,9 +275,14 @@ def build_log(
             "many samples (minutes of them): record for longer"
         )
     if selection.time is not None:
+        if dates is not None and opts.time_unit is not None:
+            warnings.append(
+                f"--time-unit {opts.time_unit} ignored: the time column {selection.time!r} holds "
+                "date-times, read as seconds from the first"
+            )
         analysis = _analyse_column(
             values[selection.time],
-            opts.time_unit or selection.time_unit,
+            "ns" if dates is not None else opts.time_unit or selection.time_unit,
             f"{label} column {selection.time!r}",
         )
         measured = analysis.timing.rate_hz

@@ -68,3 +68,62 @@ def test_csv_that_does_not_parse(tmp_path: Path) -> None:
     with pytest.raises(LogFormatError, match="cannot parse as CSV") as info:
         read_log(path)
     assert str(path) in message(info)
+
+
+# --- ISO 8601 date-time stamps ----------------------------------------------------------------
+
+
+def _iso_log(path: Path, stamps: list[str]) -> Path:
+    lines = ["time,gx,gy,gz"] + [f"{s},{0.001 * k},0.002,0.003" for k, s in enumerate(stamps)]
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    "form",
+    [
+        "2024-03-01T12:00:{s:06.3f}Z",
+        "2024-03-01T12:00:{s:06.3f}",
+        "2024-03-01 12:00:{s:06.3f}",
+        "2024-03-01T13:00:{s:06.3f}+01:00",
+        "2024-03-01T12:00:{s:09.6f}+0000",
+    ],
+)
+def test_iso_8601_stamps_are_seconds_from_the_first(tmp_path: Path, form: str) -> None:
+    stamps = [form.format(s=0.005 * k) for k in range(200)]
+    log = read_log(_iso_log(tmp_path / "iso.csv", stamps))
+    gyro = gyro_of(log)
+    assert gyro.time_s[0] == 0.0 and gyro.time_s[-1] == pytest.approx(0.995, abs=1e-12)
+    assert gyro.timing.rate_hz == pytest.approx(200.0, rel=1e-9)
+    assert log.source.time_source == "column:time"
+    # --rate beside them is only checked, as for numeric stamps
+    again = read_log(tmp_path / "iso.csv", rate_hz=200.0)
+    assert gyro_of(again).timing.rate_hz == pytest.approx(200.0, rel=1e-9)
+
+
+def test_iso_stamps_get_the_usual_timing_checks(tmp_path: Path) -> None:
+    seconds = [0.01 * k for k in range(300)]
+    seconds[10], seconds[11] = seconds[11], seconds[10]  # out of order
+    seconds[20] = seconds[19]  # repeated
+    del seconds[100:150]  # a gap of 50 samples
+    stamps = [  # across midnight
+        f"2024-03-01T23:59:{58 + s:09.6f}Z" if s < 2 else f"2024-03-02T00:00:{s - 2:09.6f}Z"
+        for s in seconds
+    ]
+    log = read_log(_iso_log(tmp_path / "iso.csv", stamps))
+    timing = gyro_of(log).timing
+    assert timing.n_out_of_order == 1 and timing.n_duplicates == 1
+    assert len(timing.gaps) == 1 and timing.gaps[0].missing == 50
+    assert gyro_of(log).time_s[-1] == pytest.approx(2.99, abs=1e-9)
+    text = " ".join(log.warnings)
+    assert "sorted the samples by time" in text and "1 gap in the time stamps" in text
+
+
+def test_a_stamp_that_is_not_iso_8601_is_named(tmp_path: Path) -> None:
+    stamps = [f"2024-03-01T12:00:{0.01 * k:06.3f}Z" for k in range(50)]
+    stamps[7] = "yesterday"
+    path = _iso_log(tmp_path / "iso.csv", stamps)
+    with pytest.raises(LogError) as info:
+        read_log(path)
+    text = message(info)
+    assert str(path) in text and "'yesterday' at data row 8" in text and "ISO 8601" in text

@@ -76,3 +76,31 @@ def test_block_of_takes_only_the_columns_of_one_array_in_order() -> None:
     assert _block_of(views, ("a", "b", "c"), 5) is None  # not the table's length
     assert _block_of({"a": block[:, 0].copy(), "b": block[:, 1], "c": block[:, 2]},
                      ("a", "b", "c"), 4) is None  # fmt: skip
+
+
+@pytest.mark.parametrize("zone", [None, "UTC", "Europe/Berlin"])
+@pytest.mark.parametrize("unit", ["ns", "us", "ms"])
+def test_datetime64_columns_are_seconds_from_the_first(
+    tmp_path: Path, zone: str | None, unit: str
+) -> None:
+    import pandas as pd
+
+    n = 500
+    stamps = pd.Timestamp("2024-03-01T12:00:00") + pd.to_timedelta(np.arange(n) * 5, unit="ms")
+    if zone is not None:
+        stamps = stamps.tz_localize(zone)
+    frame = pd.DataFrame({"t": stamps.as_unit(unit), "gx": np.arange(n) * 1e-3})
+    frame.to_parquet(tmp_path / "dt.parquet")
+    log = read_log(tmp_path / "dt.parquet")
+    assert log.gyro is not None
+    np.testing.assert_allclose(log.gyro.time_s, np.arange(n) * 0.005, rtol=0, atol=1e-12)
+    assert log.gyro.timing.rate_hz == pytest.approx(200.0, rel=1e-12)
+    assert log.gyro.channel_names == ("gyro_x",)
+
+
+def test_iso_text_in_parquet_is_read_as_in_csv(tmp_path: Path) -> None:
+    stamps = [f"2024-03-01T12:00:{0.01 * k:06.3f}Z" for k in range(100)]
+    _write(tmp_path / "iso.parquet", {"t": pa.array(stamps), "gz": pa.array(np.ones(100))})
+    log = read_log(tmp_path / "iso.parquet")
+    assert log.gyro is not None and log.gyro.channel_names == ("gyro_z",)
+    assert log.gyro.timing.rate_hz == pytest.approx(100.0, rel=1e-9)

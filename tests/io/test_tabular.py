@@ -28,12 +28,15 @@ def test_integer_nanosecond_stamps(tmp_path: Path) -> None:
     assert log.gyro.time_s[0] == 1.7e9
     expected = ns // 10**9 + (ns % 10**9) / 1e9
     np.testing.assert_array_equal(log.gyro.time_s, expected)
-    # the same values named as nanoseconds, and in Parquet as int64 or as timestamps
+    # the same values named as nanoseconds, and in Parquet as int64 or as timestamps (date-
+    # times: seconds from the first, to the nanosecond)
     frame.rename(columns={"stamp": "timestamp_ns"}).to_parquet(tmp_path / "ns.parquet")
     np.testing.assert_array_equal(gyro_of(read_log(tmp_path / "ns.parquet")).time_s, expected)
     frame["stamp"] = pd.to_datetime(ns, unit="ns")
     frame.to_parquet(tmp_path / "ts.parquet")
-    np.testing.assert_array_equal(gyro_of(read_log(tmp_path / "ts.parquet")).time_s, expected)
+    since = gyro_of(read_log(tmp_path / "ts.parquet")).time_s
+    np.testing.assert_array_equal(since, (ns - ns[0]) / 1e9)
+    assert since[10] == 0.050000007
 
 
 def test_small_integer_stamps_are_seconds_and_time_unit_overrides(tmp_path: Path) -> None:
