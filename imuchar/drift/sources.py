@@ -366,9 +366,11 @@ class ErrorProcess:
         if s.process == "walk":
             # r(t) = K W(t): (dW, int W) over dt ~ sqrt(dt) (z1, dt (z1 / 2 + z2 / sqrt(12))).
             root = s.sigma * math.sqrt(dt_s)
-            out = self.state * dt_s + root * dt_s * (0.5 * z[0] + z[1] / math.sqrt(12.0))
+            walked: FloatArray = self.state * dt_s + root * dt_s * (
+                0.5 * z[0] + z[1] / math.sqrt(12.0)
+            )
             self.state += root * z[0]
-            return out
+            return walked
         # Gauss-Markov, x' = -x / T + sqrt(2 q^2 / T) w: (x(dt), int_0^dt x) given x(0) are
         # Gaussian with means (phi x0, T (1 - phi) x0), phi = exp(-dt / T), and covariance
         # var x = q^2 (1 - phi^2), cov = q^2 T (1 - phi)^2,
@@ -384,7 +386,7 @@ class ErrorProcess:
         l11 = math.sqrt(var_x)
         l21 = cov / l11
         l22 = math.sqrt(max(var_int - l21 * l21, 0.0))
-        out = self.state * (t * one_minus_phi) + l21 * z[0] + l22 * z[1]
+        markov: FloatArray = self.state * (t * one_minus_phi) + l21 * z[0] + l22 * z[1]
         self.state *= 1.0 - one_minus_phi
         self.state += l11 * z[0]
-        return out
+        return markov

@@ -19,6 +19,7 @@ the Earth rate is given, which is what the errors of a still IMU over minutes ne
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -110,8 +111,9 @@ def tilt_matrix(angle_rad: float) -> FloatArray:
 
 def earth_rate_n(latitude_deg: float) -> FloatArray:
     """The Earth rate in the local-level frame (x east, y north, z up), rad/s, shape (3,)."""
-    lat = np.radians(latitude_deg)
-    return np.array([0.0, np.cos(lat), np.sin(lat)]) * EARTH_RATE_RAD_S
+    lat = math.radians(latitude_deg)
+    rate: FloatArray = np.array([0.0, math.cos(lat), math.sin(lat)]) * EARTH_RATE_RAD_S
+    return rate
 
 
 @dataclass
