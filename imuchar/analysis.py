@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from imuchar import forked
 from imuchar.allan.deviation import AllanDeviation, allan_deviation
@@ -23,6 +25,7 @@ from imuchar.checks import (
 )
 from imuchar.errors import InputError
 from imuchar.fit import FITTABLE, Method, NoiseFit, fit_noise
+from imuchar.motion import Stillness, find_motion, still_pieces, window
 from imuchar.records import SENSORS, ImuLog, Sensor, SensorSeries
 
 #: What to do with gaps in the time stamps: pool the contiguous segments, use the longest
@@ -31,6 +34,8 @@ GapPolicy = Literal["segments", "longest", "join"]
 GAP_POLICIES: tuple[GapPolicy, ...] = ("segments", "longest", "join")
 #: What to do with single-sample spikes: report them, or replace them and report that.
 OutlierPolicy = Literal["keep", "remove"]
+#: Whether to find the stretches where the IMU was moved and analyse the still ones only.
+MotionPolicy = Literal["detect", "ignore"]
 
 _Job = tuple[str, SensorSeries, int]  # channel name, its series, its axis
 
@@ -87,6 +92,8 @@ class LogAnalysis:
         The reader's warnings and the analysis's own (terms not resolved, dropped taus).
     gaps : {"segments", "longest", "join"}
         How gaps in the time stamps were handled (:data:`GapPolicy`).
+    stillness : Stillness or None
+        The moves found (:func:`imuchar.motion.find_motion`); None if not looked for.
     """
 
     log: ImuLog
@@ -95,6 +102,7 @@ class LogAnalysis:
     method: Method
     warnings: tuple[str, ...]
     gaps: GapPolicy = "segments"
+    stillness: Stillness | None = None
 
     def sensor_channels(self, sensor: Sensor) -> tuple[ChannelAnalysis, ...]:
         """The channels of one sensor."""
@@ -113,8 +121,10 @@ def analyse_channel(
     gaps: GapPolicy = "segments",
     outliers: OutlierPolicy = "keep",
     fit_taus: tuple[float | None, float | None] | None = None,
+    still: list[tuple[int, int]] | None = None,
 ) -> ChannelAnalysis:
-    """Curve and terms of one column of ``series`` (gaps and spikes handled as asked)."""
+    """Curve and terms of one column of ``series`` (gaps and spikes handled as asked; only
+    the index ranges ``still`` if given, each a segment of its own)."""
     y = np.ascontiguousarray(series.data[:, axis])  # one copy, then every pass is unit-stride
     whole = y
     rate = series.timing.rate_hz
@@ -124,8 +134,12 @@ def analyse_channel(
     if outliers == "remove" and spikes.index.size:
         y = remove_spikes(y, spikes.index)
     starts = [g.index for g in series.timing.gaps]
+    if still is not None:
+        y, starts, joins = _still_samples(y, still, starts)
+        if gaps == "join":
+            starts = joins  # never join across a move
     segments: list[int] | None = None
-    if starts and gaps == "segments":
+    if starts and gaps in ("segments", "join") and (gaps == "segments" or still is not None):
         segments = starts
     elif starts and gaps == "longest":
         edges = [0, *starts, y.size]
@@ -151,6 +165,23 @@ def analyse_channel(
         name, series.sensor, series.unit, mean, curve, fit, spikes,
         outliers == "remove" and spikes.index.size > 0, clipped,
     )  # fmt: skip
+
+
+def _still_samples(
+    y: npt.NDArray[np.float64], still: list[tuple[int, int]], gap_starts: list[int]
+) -> tuple[npt.NDArray[np.float64], list[int], list[int]]:
+    """The samples of the ranges ``still`` end to end; where each segment starts in them
+    (the joins and the gaps inside the ranges); and the joins alone."""
+    parts, starts, joins = [], [], []
+    offset = 0
+    for a, b in still:
+        if offset:
+            starts.append(offset)
+            joins.append(offset)
+        starts += [offset + g - a for g in gap_starts if a < g < b]
+        parts.append(y[a:b])
+        offset += b - a
+    return np.concatenate(parts) if parts else y[:0], starts, joins
 
 
 #: Bytes a sample that a channel in flight holds beyond the log (its contiguous samples and
@@ -198,6 +229,8 @@ def analyse_log(
     outliers: OutlierPolicy = "keep",
     processes: int = 1,
     fit_taus: tuple[float | None, float | None] | None = None,
+    motion: MotionPolicy = "detect",
+    window_s: tuple[float | None, float | None] | None = None,
 ) -> LogAnalysis:
     """Allan curve and IEEE 952 terms of every axis of every sensor in ``log``.
 
@@ -219,6 +252,13 @@ def analyse_log(
     fit_taus : (float or None, float or None), optional
         The taus to fit the terms on, s (see :func:`imuchar.fit_noise`); by default all but
         the leading taus a band limit distorts.
+    motion : {"detect", "ignore"}
+        ``"detect"``: find the stretches where the IMU was moved
+        (:func:`imuchar.motion.find_motion`) and analyse the still ones only, pooled as
+        segments (the longest alone with ``gaps="longest"``); ``"ignore"``: the whole record.
+    window_s : (float or None, float or None), optional
+        Analyse only the samples between these times after the first sample, s (either end
+        open; :func:`imuchar.motion.window`).
     processes : int
         Channels analysed at once, each run of them in a forked copy of this process
         (:mod:`imuchar.forked`: Linux, no other thread running; elsewhere one by one).  The
@@ -238,15 +278,28 @@ def analyse_log(
         raise InputError(f"unknown gap handling {gaps!r}; use one of {', '.join(GAP_POLICIES)}")
     if outliers not in ("keep", "remove"):
         raise InputError(f"unknown outlier handling {outliers!r}; use keep or remove")
+    if window_s is not None:
+        log = window(log, *window_s)
     warnings = list(log.warnings)
     warnings += unit_warnings(log)
     work = [(name, series, axis) for series in log.sensors
             for axis, name in enumerate(series.channel_names)]  # fmt: skip
+    if motion not in ("detect", "ignore"):
+        raise InputError(f"unknown motion handling {motion!r}; use detect or ignore")
+    stillness = find_motion(log) if motion == "detect" else None
+    pieces: dict[str, list[tuple[int, int]] | None] = {}
+    for series in log.sensors:
+        pieces[series.sensor] = None
+        if stillness is not None and stillness.moved:
+            found = still_pieces(series, stillness)
+            if gaps == "longest" and found:
+                found = [max(found, key=lambda p: p[1] - p[0])]
+            pieces[series.sensor] = found or None
 
     def one(job: _Job) -> ChannelAnalysis:
         return analyse_channel(
             *job, estimator=estimator, taus=taus, method=method, confidence=confidence,
-            gaps=gaps, outliers=outliers, fit_taus=fit_taus,
+            gaps=gaps, outliers=outliers, fit_taus=fit_taus, still=pieces[job[1].sensor],
         )  # fmt: skip
 
     def run(piece: list[_Job]) -> Callable[[], list[ChannelAnalysis]]:
@@ -295,6 +348,8 @@ def analyse_log(
     if dropped.size:
         shown = ", ".join(f"{t:g}" for t in dropped[:8])
         warnings.append(f"taus {shown} s do not fit the record and were dropped")
+    if stillness is not None and stillness.moved:
+        warnings.append(motion_warning(stillness, gaps))
     warnings += fit_warnings(channels)
     for sensor in SENSORS:
         chans = [c for c in channels if c.sensor == sensor]
@@ -305,7 +360,41 @@ def analyse_log(
                 if "constant" in (reason or ""):
                     continue  # said above
                 warnings.append(f"{term} not resolved on {', '.join(missing)}: {reason}")
-    return LogAnalysis(log, tuple(channels), estimator, method, tuple(warnings), gaps)
+    return LogAnalysis(log, tuple(channels), estimator, method, tuple(warnings), gaps, stillness)
+
+
+def _clock(seconds: float) -> str:
+    minutes, sec = divmod(round(seconds), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours}:{minutes:02d}:{sec:02d}" if hours else f"{minutes}:{sec:02d}"
+
+
+def motion_warning(stillness: Stillness, gaps: GapPolicy) -> str:
+    """The moves found, and what the analysis does about them."""
+    shown = []
+    for move in stillness.moves[:4]:
+        text = f"{_clock(move.start_s)}-{_clock(move.end_s)}"
+        extra = []
+        if move.peak_rate is not None:
+            extra.append(f"rate {math.degrees(move.peak_rate):.3g} deg/s")
+        if move.tilt_deg is not None and move.tilt_deg >= 1.0:
+            extra.append(f"gravity turned {move.tilt_deg:.0f} deg")
+        shown.append(text + (f" ({', '.join(extra)})" if extra else ""))
+    more = "" if len(stillness.moves) <= 4 else f" and {len(stillness.moves) - 4} more"
+    n = len(stillness.still_s)
+    if gaps == "longest":
+        a, b = max(stillness.still_s, key=lambda p: p[1] - p[0])
+        what = f"the curves use the longest still stretch alone ({_clock(a)}-{_clock(b)})"
+    else:
+        what = (
+            f"the curves pool the {n} still stretches between them "
+            f"({stillness.still_duration_s / 60:.1f} of {stillness.duration_s / 60:.1f} min)"
+        )
+    return (
+        f"the IMU was not still: {_plural(len(stillness.moves), 'move')} at "
+        f"{'; '.join(shown)}{more} (or a jump of the bias); {what}; --window START:END "
+        "analyses one stretch, --motion ignore the whole record"
+    )
 
 
 def fit_warnings(channels: list[ChannelAnalysis]) -> list[str]:

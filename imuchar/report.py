@@ -136,8 +136,28 @@ def to_json(analysis: LogAnalysis) -> dict[str, Any]:
         "fit_method": analysis.method,
         "gaps": analysis.gaps,
         "confidence": analysis.channels[0].curve.confidence if channels else None,
+        "motion": _motion_json(analysis),
         "channels": channels,
         "warnings": list(analysis.warnings),
+    }
+
+
+def _motion_json(analysis: LogAnalysis) -> dict[str, Any] | None:
+    st = analysis.stillness
+    if st is None:
+        return None
+    return {
+        "moved": st.moved,
+        "moves": [
+            {
+                "start_s": m.start_s,
+                "end_s": m.end_s,
+                "peak_rate": _num(m.peak_rate),
+                "tilt_deg": _num(m.tilt_deg),
+            }
+            for m in st.moves
+        ],
+        "still_s": [list(p) for p in st.still_s],
     }
 
 

@@ -12,6 +12,7 @@ from imuchar.cli.options import (
     check_output,
     check_outputs,
     cpus,
+    make_folder,
     write_outputs,
 )
 from imuchar.cli.reader_options import reader_kwargs, reader_options
@@ -42,12 +43,13 @@ def parse_taus(text: str) -> Any:
     return values
 
 
-def parse_fit_taus(
+def parse_span(
     ctx: click.Context, param: click.Parameter, text: str | None
 ) -> tuple[float | None, float | None] | None:
     """``MIN:MAX`` in seconds, either end may be left out (``0.2:``, ``:100``)."""
     if text is None:
         return None
+    positive = param.name == "fit_taus"
     parts = text.replace(" ", "").split(":")
     if len(parts) != 2:
         raise click.BadParameter(f"{text!r}: give MIN:MAX in seconds, such as 0.2:1000 or 0.2:")
@@ -60,8 +62,11 @@ def parse_fit_taus(
             raise click.BadParameter(
                 f"{text!r}: {part!r} is not a number of seconds; give MIN:MAX such as 0.2:1000"
             ) from None
-        if value is not None and not (value > 0 and value < float("inf")):
-            raise click.BadParameter(f"{text!r}: taus must be positive seconds")
+        if value is not None and not (
+            (value > 0 or (value == 0 and not positive)) and value < float("inf")
+        ):
+            what = "taus must be positive" if positive else "times must be non-negative"
+            raise click.BadParameter(f"{text!r}: {what} seconds")
         ends.append(value)
     lo, hi = ends
     if lo is not None and hi is not None and lo >= hi:
@@ -96,10 +101,24 @@ def parse_fit_taus(
 )
 @click.option(
     "--fit-taus",
-    callback=parse_fit_taus,
+    callback=parse_span,
     metavar="MIN:MAX",
     help="Fit the noise terms on these taus only, s (either end open: 0.2: or :100). "
     "Default: every tau but the short ones a band limit (the sensor's filter) distorts.",
+)
+@click.option(
+    "--motion",
+    type=click.Choice(["detect", "ignore"]),
+    default="detect",
+    show_default=True,
+    help="Find where the IMU was moved and analyse the still stretches only, or ignore it.",
+)
+@click.option(
+    "--window",
+    "window_s",
+    callback=parse_span,
+    metavar="START:END",
+    help="Analyse only these seconds after the first sample (either end open: 600: or :3600).",
 )
 @click.option(
     "--confidence",
@@ -150,6 +169,8 @@ def allan(
     taus_text: str,
     method: str,
     fit_taus: tuple[float | None, float | None] | None,
+    motion: str,
+    window_s: tuple[float | None, float | None] | None,
     confidence: float,
     gaps: str,
     outliers: str,
@@ -176,6 +197,7 @@ def allan(
     options = {
         "estimator": estimator, "taus": parse_taus(taus_text), "method": method,
         "confidence": confidence, "gaps": gaps, "outliers": outliers, "fit_taus": fit_taus,
+        "motion": motion, "window_s": window_s,
     }  # fmt: skip
     if len(paths) > 1 or paths != list(logs):
         if kalibr_path:
@@ -253,8 +275,6 @@ def _many(
     plot_path: str | None,
 ) -> None:
     """Several logs: each analysed on its own, then the comparison table and files."""
-    from pathlib import Path
-
     from imuchar.compare import (
         LogSummary,
         analyse_logs,
@@ -266,8 +286,8 @@ def _many(
     for path in (json_path, csv_path):
         check_output(path)
     check_output(plot_path, PLOT_FORMATS)
-    if out_dir is not None and not Path(out_dir).is_dir():
-        raise InputError(f"--out-dir {out_dir}: no such folder; create it first")
+    if out_dir is not None:
+        make_folder(out_dir, "--out-dir")
     kwargs = reader_kwargs(reader)
     kwargs["progress"] = False  # one bar per log would interleave
 

@@ -87,7 +87,8 @@ def test_fit_taus_restricts_the_fit_and_is_checked() -> None:
     fit = fit_noise(curve, fit_taus=(1.0, 100.0))
     assert fit.fit_range is not None and fit.fit_range.source == "user"
     assert 1.0 <= fit.fit_range.tau_min_s and fit.fit_range.tau_max_s <= 100.0
-    assert fit.goodness is not None and np.all((fit.goodness.tau_s >= 1) & (fit.goodness.tau_s <= 100))
+    assert fit.goodness is not None
+    assert np.all((fit.goodness.tau_s >= 1.0) & (fit.goodness.tau_s <= 100.0))
     with pytest.raises(InputError, match="fit range"):
         fit_noise(curve, fit_taus=(5000.0, None))
 
