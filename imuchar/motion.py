@@ -155,8 +155,8 @@ def find_motion(log: ImuLog, *, window_s: float = WINDOW_S) -> Stillness:
     departures on some axis.  A slow drift (temperature, warm-up) moves the median with it
     and is not a move; a step of the bias (rare, but real sensors have them) is, and is
     reported as one.  A window must move by its median as well as its mean, so that a
-    single-sample spike is not a move.  The moving windows of both sensors, padded by :data:`PADDING`, make
-    the moves.  Records of fewer than 20 windows are taken as still.
+    single-sample spike is not a move.  The moving windows of both sensors, padded by
+    :data:`PADDING`, make the moves.  Records of fewer than 20 windows are taken as still.
     """
     if not window_s > 0 or not math.isfinite(window_s):
         raise InputError(f"window_s must be a positive number of seconds, got {window_s!r}")
