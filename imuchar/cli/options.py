@@ -68,6 +68,39 @@ def check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> N
         )
 
 
+def make_folder(path: str, option: str) -> None:
+    """The output folder ``path``, created with its parents if missing (``--out-dir``).
+
+    Raises
+    ------
+    InputError
+        If a file (not a folder) is at the path or at one of its parents, or the folder cannot
+        be created or written (permissions).
+    """
+    import os
+    from pathlib import Path
+
+    folder = Path(path)
+    blocked = next((p for p in (folder, *folder.parents) if p.exists() and not p.is_dir()), None)
+    if blocked is not None:
+        what = "is a file" if blocked == folder else f"is inside {blocked}, a file"
+        raise InputError(
+            f"{option} {path} {what}, not a folder; give a folder name (it is created if missing)"
+        )
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(
+            f"{option} {path}: cannot create the folder ({exc.strerror or exc}); choose a "
+            "folder you can write to"
+        ) from exc
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise InputError(
+            f"{option} {path}: the folder is not writable (permission denied); choose a folder "
+            "you can write to"
+        )
+
+
 def check_outputs(inputs: Sequence[str], outputs: Mapping[str, str | None]) -> None:
     """Fail before the work if two outputs share a file, or an output is one of the inputs.
 

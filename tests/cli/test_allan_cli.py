@@ -233,3 +233,22 @@ def test_milliradians_and_a_raw_scale_give_the_si_curve(log_path: Path, tmp_path
     assert code == 0, stderr
     first, second = (json.loads(p.read_text())["channels"] for p in (a, b))
     np.testing.assert_allclose(first[0]["adev"], second[0]["adev"], rtol=1e-9)
+
+
+def test_out_dir_is_created_with_its_parents(log_path: Path, tmp_path: Path) -> None:
+    other = tmp_path / "other.parquet"
+    other.write_bytes(log_path.read_bytes())
+    out = tmp_path / "results" / "today"
+    code, _, stderr = run("allan", str(log_path), str(other), "--out-dir", str(out))
+    assert code == 0, stderr
+    assert sorted(p.suffix for p in out.iterdir()) == [".json", ".json"]
+    # a file where the folder should be: one line, exit 1, nothing written
+    blocker = tmp_path / "taken"
+    blocker.write_text("x")
+    for target in (blocker, blocker / "sub"):
+        code, stdout, stderr = run("allan", str(log_path), str(other), "--out-dir", str(target))
+        assert code == 1 and stdout == ""
+        lines = stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("imuchar: error: --out-dir")
+        assert "not a folder; give a folder name" in lines[0]
+    assert blocker.read_text() == "x"
