@@ -146,6 +146,11 @@ TERM_QUANTITY: dict[Sensor, dict[str, str]] = {
     },
 }  # fmt: skip
 
+#: What the Allan floor measured on a curve is called (``imuchar spec RESULT.json``).
+MEASURED_FLOOR = "Allan floor (measured)"
+#: And 0.664 B beside it: the flicker part of the fitted model at the floor.
+FLICKER_PART = "flicker floor of B"
+
 #: Kalibr's imu.yaml key of each (sensor, term) it takes.
 KALIBR_NOTE: dict[tuple[Sensor, str], str] = {
     ("gyro", "N"): "Kalibr gyroscope_noise_density",
@@ -464,7 +469,8 @@ def sensor_figures(
     Returns
     -------
     tuple of Figure
-        In the order Q, N, floor and B (and BRW), K, R, bias; unknown terms are left out.
+        In the order Q, N, the measured Allan floor (where the spec has one, with its tau),
+        floor and B (and BRW), K, R, bias; unknown terms are left out.
     """
     s = spec.sensor
     bounds = spec.upper_bounds
@@ -473,11 +479,19 @@ def sensor_figures(
         out += _term(s, "Q", "Q", spec.Q, bound="Q" in bounds)
     if spec.N is not None:
         out += white_noise_figures(s, spec.N, rate_hz, bound="N" in bounds)
+    if spec.allan_floor is not None and spec.floor_tau_s is not None:
+        axis = spec.origin("floor")
+        where = f"at {spec.floor_tau_s:.3g} s" + (f" ({axis})" if axis else "")
+        out += _term(s, "floor", "B", spec.allan_floor, convention=where, quantity=MEASURED_FLOOR)
     if spec.B is not None:
         bound = "B" in bounds
         floor = floor_from_b(spec.B)
-        out += _term(s, "floor", "B", floor, bound=bound)
-        out += _term(s, "B", "B", spec.B, convention="floor / 0.664", bound=bound)
+        # Beside a measured floor, 0.664 B is only the fitted model's flicker part of it.
+        flicker = FLICKER_PART if spec.allan_floor is not None else None
+        out += _term(s, "floor", "B", floor, bound=bound, quantity=flicker,
+                     convention="0.664 B" if flicker else "")  # fmt: skip
+        fitted = "fitted, not floor / 0.664" if flicker else "floor / 0.664"
+        out += _term(s, "B", "B", spec.B, convention=fitted, bound=bound)
         if over_s is not None:
             brw = bias_random_walk(floor, over_s)
             out += _term(s, "BRW", "K", brw, convention=f"over {over_s:g} s", bound=bound)

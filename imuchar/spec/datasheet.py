@@ -82,18 +82,22 @@ def merge_spec(
     -------
     ImuSpec
         A replaced term loses its upper-bound mark and its origin; the notes say which terms
-        the values replaced.
+        the values replaced.  The floor tau is kept; the measured Allan floor only while B is
+        the base's.
     """
     start = base or ImuSpec(source=source)
     sensors: dict[Sensor, SensorSpec] = {}
     for sensor in SENSORS:
         old = start.sensor(sensor)
         mine = {term: v for (s, term), v in values.items() if s == sensor}
+        dropped = set(mine) | ({"floor"} if "B" in mine else set())
         sensors[sensor] = SensorSpec(
             sensor,
             **{t: mine.get(t, old.value(t)) for t in ("Q", "N", "B", "K", "R", "bias")},
             upper_bounds=old.upper_bounds - set(mine),
-            origins=tuple((t, o) for t, o in old.origins if t not in mine),
+            origins=tuple((t, o) for t, o in old.origins if t not in dropped),
+            floor_tau_s=old.floor_tau_s,
+            allan_floor=None if "B" in mine else old.allan_floor,
         )
     notes = start.notes
     if base is not None and values:

@@ -3,10 +3,13 @@
 ``imuchar.spec/1``::
 
     {"schema": "imuchar.spec/1", "rate_hz": 200.0, "source": "...",
-     "gyro": {"Q": ..., "N": ..., "B": ..., "K": ..., "R": ..., "bias": ...},
+     "gyro": {"Q": ..., "N": ..., "B": ..., "K": ..., "R": ..., "bias": ...,
+             "floor": ..., "floor_tau_s": ...},
      "accel": {...}, "upper_bounds": {"gyro": ["K"], "accel": []}, "notes": [...]}
 
-SI units, ``null`` for unknown; the terms mean what they mean in ``imuchar allan --json``.
+SI units, ``null`` for unknown; the terms mean what they mean in ``imuchar allan --json``:
+``floor`` and ``floor_tau_s`` are the Allan floor measured on the curve of the axis ``B`` came
+from, and its tau (not ``0.664 B``).
 """
 
 from __future__ import annotations
@@ -34,6 +37,7 @@ def spec_to_json(spec: ImuSpec) -> dict[str, Any]:
     for sensor in SENSORS:
         s = spec.sensor(sensor)
         doc[sensor] = {term: _num(s.value(term)) for term in SPEC_TERMS}
+        doc[sensor]["floor"] = _num(s.allan_floor)
         doc[sensor]["floor_tau_s"] = _num(s.floor_tau_s)
     doc["upper_bounds"] = {s: sorted(spec.sensor(s).upper_bounds) for s in SENSORS}
     doc["notes"] = list(spec.notes)
@@ -62,7 +66,7 @@ def _from_spec(path: str, doc: dict[str, Any]) -> ImuSpec:
         part = doc.get(sensor) or {}
         if not isinstance(part, dict):
             raise InputError(f"{path}: '{sensor}' must be an object of terms")
-        unknown = set(part) - set(SPEC_TERMS) - {"floor_tau_s"}
+        unknown = set(part) - set(SPEC_TERMS) - {"floor_tau_s", "floor"}
         bounded = bounds.get(sensor) or []
         if not isinstance(bounded, list):
             raise InputError(f"{path}: upper_bounds.{sensor} must be a list of terms")
@@ -77,6 +81,7 @@ def _from_spec(path: str, doc: dict[str, Any]) -> ImuSpec:
             sensors[sensor] = SensorSpec(
                 sensor, upper_bounds=frozenset(str(t) for t in bounded), origins=(),
                 floor_tau_s=_value(path, f"{sensor}.floor_tau_s", part.get("floor_tau_s")),
+                allan_floor=_value(path, f"{sensor}.floor", part.get("floor")),
                 **terms,
             )  # fmt: skip
         except InputError as exc:
@@ -123,17 +128,21 @@ def _from_allan(path: str, doc: dict[str, Any]) -> ImuSpec:
                 origins.append((term, name))
             else:
                 terms[term] = None
+        # The measured floor and its tau, of the axis B came from (the worst), as the drift
+        # takes B from that axis: the floor of another axis would not match its B.
         b_axis = dict(origins).get("B")
-        floor_tau = None
+        floor_tau = floor = None
         if b_axis is not None and "B" not in bounded:
             chosen: dict[str, Any] = next((c for c in mine if str(c.get("name")) == b_axis), {})
-            floor_tau = _value(
-                path, f"{b_axis} floor_tau_s", (chosen.get("terms") or {}).get("floor_tau_s")
-            )
+            measured = chosen.get("terms") or {}
+            floor_tau = _value(path, f"{b_axis} floor_tau_s", measured.get("floor_tau_s"))
+            floor = _value(path, f"{b_axis} floor", measured.get("floor"))
+            if floor is not None:
+                origins.append(("floor", b_axis))
         try:
             sensors[sensor] = SensorSpec(
                 sensor, upper_bounds=frozenset(bounded), origins=tuple(origins),
-                floor_tau_s=floor_tau, **terms,
+                floor_tau_s=floor_tau, allan_floor=floor, **terms,
             )  # fmt: skip
         except InputError as exc:
             raise InputError(f"{path}: {exc}") from exc

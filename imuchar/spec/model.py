@@ -46,6 +46,12 @@ class SensorSpec:
     floor_tau_s : float or None
         The tau of the Allan floor that ``B`` was read at, s (where the source gives it); the
         drift prediction uses it as the bias instability's time scale.
+    allan_floor : float or None
+        The Allan-deviation floor measured on the curve (the minimum of its reliable part) of
+        the axis ``B`` came from, at ``floor_tau_s``: rad/s or m/s^2.  Only an ``imuchar
+        allan`` result gives it; it is not :attr:`floor` (``FLICKER_FLOOR * B``, the flicker
+        part alone of the fitted model), since white noise and random walks add to the curve
+        at the floor and a fit may split them otherwise.
     """
 
     sensor: Sensor
@@ -58,11 +64,15 @@ class SensorSpec:
     upper_bounds: frozenset[str] = field(default_factory=frozenset)
     origins: tuple[tuple[str, str], ...] = field(default=(), compare=False)
     floor_tau_s: float | None = None
+    allan_floor: float | None = None
 
     def __post_init__(self) -> None:
         tau = self.floor_tau_s
         if tau is not None and not (math.isfinite(tau) and tau > 0.0):
             raise InputError(f"{self.sensor} floor tau {tau!r} s: it must be a time > 0")
+        floor = self.allan_floor
+        if floor is not None and not (math.isfinite(floor) and floor >= 0.0):
+            raise InputError(f"{self.sensor} Allan floor {floor!r}: it must be a number >= 0")
         for term in SPEC_TERMS:
             value = getattr(self, term)
             if value is not None and not (math.isfinite(value) and value >= 0.0):
@@ -81,7 +91,8 @@ class SensorSpec:
 
     @property
     def floor(self) -> float | None:
-        """The Allan-deviation floor that ``B`` gives (``FLICKER_FLOOR * B``), SI."""
+        """The Allan-deviation floor that ``B`` gives (``FLICKER_FLOOR * B``), SI; the
+        measured one, where known, is :attr:`allan_floor`."""
         return None if self.B is None else FLICKER_FLOOR * self.B
 
     def with_terms(self, **terms: float | None) -> SensorSpec:

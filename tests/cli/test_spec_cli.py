@@ -278,6 +278,32 @@ def test_allan_json_to_kalibr_agrees_with_allan_kalibr(
     )
 
 
+def test_allan_json_prints_the_measured_floor_apart_from_b(
+    allan_outputs: tuple[Path, Path, str], tmp_path: Path
+) -> None:
+    js = allan_outputs[0]
+    out_json = tmp_path / "spec.json"
+    code, out, err = run("spec", str(js), "--json", str(out_json))
+    assert code == 0, err
+    doc = json.loads(js.read_text())
+    spec = json.loads(out_json.read_text())
+    for sensor, unit, per_si in (
+        ("gyro", "deg/h", 3600 * 180 / math.pi),
+        ("accel", "ug", 1e6 / 9.80665),
+    ):
+        mine = [c for c in doc["channels"] if c["sensor"] == sensor]
+        worst = max(mine, key=lambda c: c["terms"]["B"] or 0.0)  # the axis the drift uses
+        floor, tau = worst["terms"]["floor"], worst["terms"]["floor_tau_s"]
+        assert floor is not None and tau is not None
+        assert spec[sensor]["floor"] == floor and spec[sensor]["floor_tau_s"] == tau
+        lines = [line for line in out.splitlines() if "Allan floor (measured)" in line]
+        line = next(ln for ln in lines if f" {unit} " in ln and worst["name"] in ln)
+        assert f"at {tau:.3g} s ({worst['name']})" in line
+        assert float(line.split()[3]) == pytest.approx(floor * per_si, rel=1e-3)
+    # 0.664 B is shown apart, as B's flicker part, not as the floor
+    assert "flicker floor of B" in out and "bias instability (Allan floor)" not in out
+
+
 # --- --from-psd with a log ------------------------------------------------------------------
 
 

@@ -32,7 +32,9 @@ def test_round_trip(tmp_path: Path) -> None:
     assert back.rate_hz == 200.0 and back.notes == ("a note",) and back.source == str(path)
     doc = json.loads(path.read_text())
     assert doc["schema"] == "imuchar.spec/1"
-    assert set(doc["gyro"]) == set(doc["accel"]) == {"Q", "N", "B", "K", "R", "bias", "floor_tau_s"}
+    assert set(doc["gyro"]) == set(doc["accel"]) == {
+        "Q", "N", "B", "K", "R", "bias", "floor", "floor_tau_s"
+    }  # fmt: skip
     assert doc["gyro"]["R"] is None and doc["upper_bounds"] == {"gyro": ["K"], "accel": []}
     assert spec_to_json(spec)["rate_hz"] == 200.0
 
@@ -108,3 +110,44 @@ def test_missing_file(tmp_path: Path) -> None:
 def test_a_folder_is_not_a_spec(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="cannot read it"):
         load_spec(tmp_path)
+
+
+def test_allan_json_carries_the_measured_floor_of_the_b_axis(tmp_path: Path) -> None:
+    """Issue: spec printed 0.664 B as the Allan floor and lost floor_tau_s, so drift --spec of
+    the spec and of the allan JSON disagreed.  The spec carries the measured floor and tau of
+    the axis B came from, and its JSON gives them back."""
+    doc = {
+        "schema": "imuchar.allan/1",
+        "source": {"rate_hz": 100.0},
+        "channels": [
+            _channel("gyro_x", "gyro", {"N": 1.0e-4, "B": 3e-5}, {}),
+            _channel("gyro_y", "gyro", {"N": 1.1e-4, "B": 9e-5}, {}),  # the worst B
+            _channel("accel_x", "accel", {"N": 2e-3, "B": 2e-4}, {}),  # no floor in the curve
+        ],
+    }
+    floors = [(1.4e-5, 80.0), (1.5e-5, 40.0), (None, None)]
+    for channel, (floor, tau) in zip(doc["channels"], floors, strict=True):
+        channel["terms"].update(floor=floor, floor_tau_s=tau)  # type: ignore[attr-defined]
+    spec = load_spec(_write(tmp_path / "r.json", doc))
+    g, a = spec.gyro, spec.accel
+    assert (g.B, g.allan_floor, g.floor_tau_s) == (9e-5, 1.5e-5, 40.0)
+    assert g.origin("floor") == "gyro_y" and g.floor != g.allan_floor  # not 0.664 B
+    assert a.allan_floor is None and a.floor_tau_s is None
+    path = tmp_path / "spec.json"
+    path.write_text(spec_to_json_text(spec), encoding="utf-8")
+    written = json.loads(path.read_text())
+    assert written["gyro"]["floor"] == 1.5e-5 and written["gyro"]["floor_tau_s"] == 40.0
+    back = load_spec(path)
+    assert back.gyro == g and back.accel == a
+
+
+def test_merge_keeps_the_floor_tau_and_the_floor_while_b_stays() -> None:
+    from imuchar.spec.datasheet import merge_spec
+
+    base = ImuSpec(gyro=SensorSpec("gyro", N=1e-4, B=9e-5, floor_tau_s=40.0, allan_floor=5e-5))
+    kept = merge_spec(base, {("gyro", "N"): 2e-4})
+    assert (kept.gyro.floor_tau_s, kept.gyro.allan_floor) == (40.0, 5e-5)
+    new_b = merge_spec(base, {("gyro", "B"): 1e-5})
+    assert new_b.gyro.floor_tau_s == 40.0 and new_b.gyro.allan_floor is None
+    with pytest.raises(InputError, match="Allan floor"):
+        SensorSpec("gyro", allan_floor=-1.0)
