@@ -26,6 +26,19 @@ _TERM_OPTIONS: dict[str, tuple[str, str, bool]] = {
 }
 
 
+def bounds_warning(source: str, left_out: tuple[str, ...] | list[str]) -> str:
+    """One line naming the terms the prediction left out as only upper bounds."""
+    terms = list(left_out)
+    named = terms[0] if len(terms) == 1 else f"{', '.join(terms[:-1])} and {terms[-1]}"
+    if len(terms) == 1:
+        what = "is only an upper bound (not resolved) and is left out of the prediction"
+        how = "pass --include-bounds to add it at its bound"
+    else:
+        what = "are only upper bounds (not resolved) and are left out of the prediction"
+        how = "pass --include-bounds to add them at their bounds"
+    return f"{source}: {named} {what}; {how}"
+
+
 def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
@@ -71,6 +84,8 @@ def _build_spec(spec_path: str | None, preset: str | None, terms: dict[str, str 
             value /= FLICKER_FLOOR
         part = spec.gyro if sensor == "gyro" else spec.accel
         part = replace(part.with_terms(**{term: value}), upper_bounds=part.upper_bounds - {term})
+        if term == "B":  # the measured floor was of the B replaced
+            part = replace(part, allan_floor=None)
         spec = replace(spec, gyro=part) if sensor == "gyro" else replace(spec, accel=part)
         given.append(f"{_flag(option)} {text}")
     if given:
@@ -193,11 +208,9 @@ def drift(
             f"no error source in {spec.source}{hint}; give --spec, --preset, a term such as "
             "--arw '0.2 deg/sqrt(h)', or --tilt '0.05 deg'"
         )
-    for term in prediction.left_out:
+    if prediction.left_out:
         click.echo(
-            f"imuchar: warning: {term} is only an upper bound (not resolved) and is left out; "
-            "pass --include-bounds to propagate it",
-            err=True,
+            f"imuchar: warning: {bounds_warning(spec.source, prediction.left_out)}", err=True
         )
     texts: dict[str, str] = {}
     if json_path:

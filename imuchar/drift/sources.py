@@ -256,10 +256,15 @@ def sources_from_spec(
             q = floor / GM_ADEV_PEAK
             time_s = tau / GM_PEAK_TAU
             sources.append(ErrorSource(name, sensor, "markov", q, time_s, floor))
+            measured = part.allan_floor
+            beside = "" if measured is None else (
+                f" (the measured floor is {_describe(sensor, 'B', measured)}; 0.664 B is the "
+                "fitted flicker part of it)"
+            )  # fmt: skip
             notes.append(
                 f"{sensor} B: Gauss-Markov, T = {time_s:.3g} s, sigma {_describe(sensor, 'B', q)}"
-                f"; its Allan deviation peaks at the floor {_describe(sensor, 'B', floor)} "
-                f"at tau = {tau:.3g} s ({origin}); it starts at zero"
+                f"; its Allan deviation peaks at 0.664 B = {_describe(sensor, 'B', floor)} "
+                f"at tau = {tau:.3g} s ({origin}){beside}; it starts at zero"
             )
         for term in _NOT_PROPAGATED:
             if _positive(part.value(term)) is not None:

@@ -211,3 +211,43 @@ def test_help() -> None:
     assert result.exit_code == 0
     text = " ".join(result.stdout.split())
     assert "--bias-instability" in text and "--include-bounds" in text and "--latitude" in text
+
+
+def test_spec_json_and_allan_json_give_the_same_drift(tmp_path: Path) -> None:
+    """Issue: imuchar spec r.json --json spec.json lost the floor tau, so the two disagreed."""
+    channels = [
+        {"name": f"gyro_{a}", "sensor": "gyro",
+         "terms": {"Q": None, "N": 1e-4 * (1 + k), "B": 2e-5 * (1 + k), "K": None, "R": None,
+                   "floor": 1e-5 * (1 + k), "floor_tau_s": 30.0 * (1 + k)},
+         "not_resolved": {"K": {"upper_bound": 1e-5 * (1 + k), "reason": "no +1/2 slope"}}}
+        for k, a in enumerate("xyz")
+    ] + [
+        {"name": "accel_x", "sensor": "accel",
+         "terms": {"Q": None, "N": None, "B": 3e-4, "K": None, "R": None, "floor": 2e-4,
+                   "floor_tau_s": 50.0},
+         "not_resolved": {"N": {"upper_bound": 1e-3, "reason": "no -1/2 slope"}}}
+    ]  # fmt: skip
+    allan = tmp_path / "r.json"
+    allan.write_text(json.dumps({"schema": "imuchar.allan/1", "source": {"rate_hz": 100.0},
+                                 "channels": channels}))  # fmt: skip
+    spec = tmp_path / "spec.json"
+    made = CliRunner().invoke(cli, ["spec", str(allan), "--json", str(spec)])
+    assert made.exit_code == 0, made.output
+    docs = []
+    for source in (allan, spec):
+        out = tmp_path / f"drift_{source.stem}.json"
+        result = _run(
+            "--spec", str(source), "--duration", "100", "--runs", "20", "--json", str(out)
+        )
+        assert result.exit_code == 0, result.output
+        # one warning names every term left out as a bound, and the option that adds them
+        (warning,) = result.stderr.splitlines()
+        assert warning == (
+            f"imuchar: warning: {source}: gyro K and accel N are only upper bounds (not "
+            "resolved) and are left out of the prediction; pass --include-bounds to add them at "
+            "their bounds"
+        )
+        assert "at tau = 90 s" in result.stdout  # gyro_z's floor tau, the axis of B
+        docs.append(json.loads(out.read_text()))
+    for key in ("sources", "curves", "by_source", "left_out"):
+        assert docs[0][key] == docs[1][key], key
