@@ -60,7 +60,8 @@ def write_log(
     Raises
     ------
     InputError
-        If the format is unknown, or the sensors have different time axes.
+        If the format is unknown, the sensors have different time axes, or a sensor of fewer
+        than three axes is to be written as messages (which hold three).
     OutputError
         If the file cannot be written.
 
@@ -114,6 +115,12 @@ def _output_format(target: Path, format: str | None) -> OutputFormat:
 
 
 def _write_messages(log: ImuLog, target: Path, fmt: str, options: dict[str, Any]) -> Path:
+    for s in log.sensors:
+        if s.data.ndim != 2 or s.data.shape[1] != 3:
+            raise InputError(
+                f"cannot write {target}: its messages hold three axes, and the {s.sensor} has "
+                f"{', '.join(s.channel_names)} only; write the log as CSV or Parquet"
+            )
     if fmt == "mcap":
         from imuchar.io.mcap import write_mcap
 

@@ -148,6 +148,9 @@ def _from_allan(path: str, doc: dict[str, Any]) -> ImuSpec:
             raise InputError(f"{path}: {exc}") from exc
         if bounded:
             notes.append(f"{sensor} {', '.join(sorted(bounded))}: upper bounds (not resolved)")
+        if 0 < len(mine) < 3:
+            names = ", ".join(str(c.get("name", sensor)) for c in mine)
+            notes.append(f"{sensor}: only {names} measured; the spec takes it for every axis")
     source = doc.get("source") or {}
     rate = source.get("rate_hz") if isinstance(source, dict) else None
     try:

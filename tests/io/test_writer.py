@@ -103,3 +103,23 @@ def test_output_failing_mid_write_leaves_no_file(
         write_log(make_log(), existing)
     assert existing.read_bytes() == b"previous"
     assert list(tmp_path.iterdir()) == [existing]
+
+
+def test_a_single_axis_log_round_trips_as_a_table_and_is_refused_as_messages(
+    tmp_path: Path,
+) -> None:
+    import dataclasses
+
+    log = make_log()
+    assert log.gyro is not None
+    gyro = dataclasses.replace(log.gyro, data=log.gyro.data[:, 2:], axes=("z",))
+    one = dataclasses.replace(log, gyro=gyro, accel=None)
+    for suffix in (".csv", ".parquet"):
+        back = read_log(write_log(one, tmp_path / f"z{suffix}"))
+        assert back.gyro is not None and back.gyro.channel_names == ("gyro_z",)
+        np.testing.assert_allclose(back.gyro.data, gyro.data, rtol=1e-9)
+    with pytest.raises(
+        InputError, match=r"messages hold three axes.*gyro_z only; write the log as"
+    ):
+        write_log(one, tmp_path / "z.mcap")
+    assert not (tmp_path / "z.mcap").exists()

@@ -151,3 +151,14 @@ def test_merge_keeps_the_floor_tau_and_the_floor_while_b_stays() -> None:
     assert new_b.gyro.floor_tau_s == 40.0 and new_b.gyro.allan_floor is None
     with pytest.raises(InputError, match="Allan floor"):
         SensorSpec("gyro", allan_floor=-1.0)
+
+
+def test_a_sensor_of_one_axis_is_said_to_stand_for_all(tmp_path: Path) -> None:
+    doc = {
+        "schema": "imuchar.allan/1",
+        "source": {"rate_hz": 100.0},
+        "channels": [_channel("gyro_z", "gyro", {"N": 1.0e-4, "B": 3e-5}, {})],
+    }
+    spec = load_spec(_write(tmp_path / "z.json", doc))
+    assert spec.gyro.N == 1.0e-4 and spec.accel.N is None
+    assert "gyro: only gyro_z measured; the spec takes it for every axis" in spec.notes
