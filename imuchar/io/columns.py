@@ -90,7 +90,7 @@ _ACCEL_STEMS = frozenset(
 )
 _PREFIX = r"(?:(?:field|header|imu\d*|raw|data|sensor)_)*"
 _TIME_RE = re.compile(
-    rf"^{_PREFIX}(?:t|ts|time|timestamp|timestamps|time_stamp|stamp)"
+    rf"^{_PREFIX}(?:t|ts|time|timestamp|timestamps|time_stamp|stamp|datetime|date_time)"
     r"(?:_(?P<unit>s|sec|secs|ms|msec|us|usec|ns|nsec|nsecs))?$"
 )
 _AXIS_RE = re.compile(

@@ -127,3 +127,12 @@ def test_a_stamp_that_is_not_iso_8601_is_named(tmp_path: Path) -> None:
         read_log(path)
     text = message(info)
     assert str(path) in text and "'yesterday' at data row 8" in text and "ISO 8601" in text
+
+
+def test_a_datetime_column_is_found_by_its_name(tmp_path: Path) -> None:
+    path = tmp_path / "dt.csv"
+    rows = [f"2024-03-01 12:00:{0.02 * k:06.3f},0.1,0.2,0.3" for k in range(100)]
+    path.write_text("\n".join(["datetime,gx,gy,gz", *rows]) + "\n")
+    log = read_log(path)
+    assert log.source.time_source == "column:datetime"
+    assert gyro_of(log).timing.rate_hz == pytest.approx(50.0, rel=1e-9)
