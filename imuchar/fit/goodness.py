@@ -167,7 +167,11 @@ def normalised_residuals(ratio: FloatArray, edf: FloatArray) -> FloatArray:
 
 
 def assess(
-    result: AllanDeviation, model_variance: FloatArray, n_terms: int, weights_sd: FloatArray
+    result: AllanDeviation,
+    model_variance: FloatArray,
+    n_terms: int,
+    weights_sd: FloatArray,
+    dense: tuple[AllanDeviation, FloatArray] | None = None,
 ) -> Goodness:
     """The goodness of a fit over the points of ``result`` (the fit range, thinned).
 
@@ -181,6 +185,9 @@ def assess(
         Terms fitted (resolved).
     weights_sd : ndarray
         The standard errors the fit weighted the points with, unit^2.
+    dense : (AllanDeviation, ndarray), optional
+        Every tau of the fit range and the model's variance there, for ``worst_ratio`` (the
+        points of a dense grid between the octave points count too).
     """
     v = result.variance
     m = np.where(model_variance > 0, model_variance, np.finfo(float).tiny)
@@ -190,8 +197,11 @@ def assess(
     stat = m * np.sqrt(2.0 / np.maximum(result.edf, 1e-3))
     own = (v - m) / np.where(weights_sd > 0, weights_sd, stat)
     reduced_own = float(own @ own) / dof
-    ratio = np.sqrt(m / np.where(v > 0, v, np.finfo(float).tiny))
-    span = (result.tau_s >= 1.0) & (result.tau_s <= result.duration_s / 20.0)
+    curve, curve_model = (result, m) if dense is None else dense
+    cv = curve.variance
+    tiny = np.finfo(float).tiny
+    ratio = np.sqrt(np.maximum(curve_model, tiny) / np.maximum(cv, tiny))
+    span = (curve.tau_s >= 1.0) & (curve.tau_s <= curve.duration_s / 20.0)
     if not span.any():
         span = np.ones_like(ratio, dtype=bool)
     worst = float(np.max(np.maximum(ratio[span], 1.0 / ratio[span])))

@@ -238,14 +238,26 @@ def fit_noise(
     band = float(fitted.tau_s[0]) if start > 0 else None
     fit_range = FitRange(float(fitted.tau_s[0]), float(fitted.tau_s[-1]),
                          "auto" if span is None else "user", band)  # fmt: skip
-    model = _basis(fitted.tau_s) @ np.array([(terms[k].value or 0.0) ** 2 for k in TERM_NAMES])
-    goodness = assess(fitted, model, sum(t.resolved for t in terms.values()), sd)
+    in_range = (result.tau_s >= fit_range.tau_min_s * (1 - 1e-9)) & (
+        result.tau_s <= fit_range.tau_max_s * (1 + 1e-9)
+    )
+    dense = subset(result, np.flatnonzero(in_range))
+    consistent = _consistent_b(terms, floor, floor_tau, result)
+    dropped_b = consistent["B"].value is None and terms["B"].value is not None
+    terms = consistent
+    coeff = np.array([(terms[k].value or 0.0) ** 2 for k in TERM_NAMES])
+    goodness = assess(
+        fitted, _basis(fitted.tau_s) @ coeff, sum(t.resolved for t in terms.values()), sd,
+        (dense, _basis(dense.tau_s) @ coeff),
+    )  # fmt: skip
+    if dropped_b and not goodness.misfit:  # the model without it misses the floor
+        goodness = replace(goodness, misfit=True, sigma_inflation=max(
+            goodness.sigma_inflation, math.sqrt(max(goodness.reduced, 1.0))))  # fmt: skip
     if goodness.misfit:
         terms = {
             k: t if t.sigma is None else replace(t, sigma=t.sigma * goodness.sigma_inflation)
             for k, t in terms.items()
         }
-    terms = _consistent_b(terms, floor, floor_tau, result)
     b = terms["B"]
     if not b.resolved and floor_tau is not None and (b.reason or "").startswith("no "):
         reason = (
@@ -255,10 +267,7 @@ def fit_noise(
         terms = {**terms, "B": replace(b, reason=reason)}
     # Bounds from the points of the fit range only: a band-limited point lies below the
     # white-noise line and would bound N below its true value.
-    in_range = (result.tau_s >= fit_range.tau_min_s * (1 - 1e-9)) & (
-        result.tau_s <= fit_range.tau_max_s * (1 + 1e-9)
-    )
-    bounds = _upper_bounds(subset(result, np.flatnonzero(in_range)))
+    bounds = _upper_bounds(dense)
     terms = {
         k: (t if t.resolved else replace(t, upper_bound=float(bounds[i])))
         for i, (k, t) in enumerate(terms.items())
