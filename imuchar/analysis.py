@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -23,6 +23,7 @@ from imuchar.checks import (
     spike_warning,
     unit_warnings,
 )
+from imuchar.departures import Departures, Tone, find_departures
 from imuchar.errors import InputError
 from imuchar.fit import FITTABLE, Method, NoiseFit, fit_noise
 from imuchar.motion import Stillness, find_motion, still_pieces, window
@@ -65,6 +66,9 @@ class ChannelAnalysis:
     clipping : str or None
         The warning if the channel sits at its extreme in a run of samples
         (:func:`imuchar.checks.channel_clipping`).
+    departures : Departures or None
+        Band limit, tones, output step, warm-up and the spectral N
+        (:func:`imuchar.departures.find_departures`); None for a constant channel.
     """
 
     name: str
@@ -76,6 +80,7 @@ class ChannelAnalysis:
     spikes: Spikes | None = None
     spikes_removed: bool = False
     clipping: str | None = None
+    departures: Departures | None = None
 
 
 @dataclass(frozen=True)
@@ -160,11 +165,48 @@ def analyse_channel(
             y, rate, taus=taus, estimator="overlapping", confidence=confidence,
             segments=segments,
         )  # fmt: skip
-    fit = fit_noise(fitted_curve, method=method, fit_taus=fit_taus)
+    departures = None
+    if not stuck and y.size:
+        edges = [0, *(segments or []), y.size]
+        a, b = max(itertools.pairwise(edges), key=lambda e: e[1] - e[0])
+        departures = find_departures(y[a:b], rate, _interpolated(fitted_curve))
+    tones = () if departures is None else _significant(departures.tones, fitted_curve)
+    # A band limit distorts the curve to about 5 / f_c (see fit_noise); without one in the
+    # spectrum, the filter is at or past the Nyquist frequency.
+    corner = rate / 2.0
+    if departures is not None and departures.band_limit_hz is not None:
+        corner = departures.band_limit_hz
+    fit = fit_noise(fitted_curve, method=method, fit_taus=fit_taus, tones=tones,
+                    max_band_tau_s=20.0 / corner)  # fmt: skip
     return ChannelAnalysis(
         name, series.sensor, series.unit, mean, curve, fit, spikes,
-        outliers == "remove" and spikes.index.size > 0, clipped,
+        outliers == "remove" and spikes.index.size > 0, clipped, departures,
     )  # fmt: skip
+
+
+#: A tone is modelled in the fit when its Allan variance reaches this share of the curve's
+#: at some tau.
+TONE_SHARE = 0.02
+
+
+def _significant(tones: tuple[Tone, ...], curve: AllanDeviation) -> tuple[Tone, ...]:
+    """The tones whose Allan bump is a visible part of the curve."""
+    if not tones or curve.tau_s.size == 0:
+        return ()
+    v = np.maximum(curve.variance, np.finfo(float).tiny)
+    return tuple(t for t in tones if float(np.max(t.allan_variance(curve.tau_s) / v)) >= TONE_SHARE)
+
+
+def _interpolated(curve: AllanDeviation) -> Callable[[float], float | None]:
+    """``tau -> deviation``, log-log interpolated within the curve, None outside it."""
+
+    def at(tau_s: float) -> float | None:
+        if curve.tau_s.size < 2 or not curve.tau_s[0] <= tau_s <= curve.tau_s[-1]:
+            return None
+        return float(np.exp(np.interp(math.log(tau_s), np.log(curve.tau_s),
+                                      np.log(np.maximum(curve.deviation, 1e-300)))))  # fmt: skip
+
+    return at
 
 
 def _still_samples(
@@ -350,7 +392,9 @@ def analyse_log(
         warnings.append(f"taus {shown} s do not fit the record and were dropped")
     if stillness is not None and stillness.moved:
         warnings.append(motion_warning(stillness, gaps))
+    channels = [_psd_bound(ch) for ch in channels]
     warnings += fit_warnings(channels)
+    warnings += departure_warnings(channels)
     for sensor in SENSORS:
         chans = [c for c in channels if c.sensor == sensor]
         for term in ("N", "B", "K"):
@@ -395,6 +439,93 @@ def motion_warning(stillness: Stillness, gaps: GapPolicy) -> str:
         f"{'; '.join(shown)}{more} (or a jump of the bias); {what}; --window START:END "
         "analyses one stretch, --motion ignore the whole record"
     )
+
+
+def _psd_bound(ch: ChannelAnalysis) -> ChannelAnalysis:
+    """An N bound that the channel's own spectrum contradicts is no bound: it is dropped and
+    the reason names the plateau's N (a low-passed log's curve can lie below its white
+    level at every tau it has)."""
+    n, dep = ch.fit["N"], ch.departures
+    if n.resolved or n.upper_bound is None or dep is None or dep.psd_n is None:
+        return ch
+    if n.upper_bound >= dep.psd_n - 3.0 * (dep.psd_n_sigma or 0.0):
+        return ch
+    lo, hi = dep.plateau_hz or (math.nan, math.nan)
+    reason = (
+        f"{n.reason}; the curve's bound ({n.upper_bound:.3g}) lies below the white level of "
+        f"the spectrum (N = {dep.psd_n:.3g} from its plateau at {lo:.3g}-{hi:.3g} Hz), so it "
+        "is no bound"
+    )
+    term = replace(n, reason=reason, upper_bound=None)
+    fit = replace(ch.fit, terms={**ch.fit.terms, "N": term})
+    return replace(ch, fit=fit)
+
+
+#: The Allan and spectral N are said to disagree beyond this many combined sigmas and this
+#: fraction.
+N_DISAGREE_SIGMAS = 3.0
+N_DISAGREE_FRACTION = 0.05
+
+
+def departure_warnings(channels: list[ChannelAnalysis]) -> list[str]:
+    """Tones, a coarse output step, a warm-up, and an Allan N the spectrum disagrees with."""
+    out: list[str] = []
+    for ch in channels:
+        dep = ch.departures
+        if dep is None:
+            continue
+        if ch.fit.tones:
+            lines = ", ".join(f"{t.frequency_hz:.3g} Hz ({t.amplitude:.2g} {ch.unit})"
+                              for t in ch.fit.tones)  # fmt: skip
+            out.append(
+                f"{ch.name}: spectral lines at {lines} (vibration or electrical tones): their "
+                "Allan bumps are modelled in the fit"
+            )
+        if dep.lsb is not None:
+            scatter = ch.curve.deviation[0] if ch.curve.tau_s.size else 0.0
+            if dep.lsb > scatter:
+                out.append(
+                    f"{ch.name}: the samples sit on a step of {dep.lsb:.3g} {ch.unit}, larger "
+                    f"than their scatter ({scatter:.3g}): the shortest taus show the output's "
+                    "quantization, not the sensor's noise"
+                )
+        if dep.warmup is not None:
+            w = dep.warmup
+            out.append(
+                f"{ch.name}: the bias settles by {abs(w.amplitude):.3g} {ch.unit} with a time "
+                f"constant of {w.tau_s / 60:.2g} min (a warm-up); the first "
+                f"{w.settled_s / 60:.2g} min distort the long taus; --window "
+                f"{math.ceil(w.settled_s)}: analyses from there"
+            )
+        n = ch.fit["N"]
+        if n.value is not None and dep.psd_n is not None:
+            sigma = math.hypot(n.sigma or 0.0, dep.psd_n_sigma or 0.0)
+            gap = abs(n.value - dep.psd_n)
+            if gap > N_DISAGREE_SIGMAS * sigma and gap > N_DISAGREE_FRACTION * dep.psd_n:
+                out.append(
+                    f"{ch.name}: N from the Allan curve ({n.value:.4g}) and from the spectrum's "
+                    f"plateau ({dep.psd_n:.4g}, {dep.plateau_hz[0]:.3g}-"  # type: ignore[index]
+                    f"{dep.plateau_hz[1]:.3g} Hz) differ by "  # type: ignore[index]
+                    f"{100 * (n.value / dep.psd_n - 1):+.0f} %: {_likely_cause(ch)}"
+                )
+    return out
+
+
+def _likely_cause(ch: ChannelAnalysis) -> str:
+    dep = ch.departures
+    assert dep is not None
+    if dep.tones and not ch.fit.tones:
+        return "spectral lines in the plateau's band"
+    if dep.band_limit_hz is not None:
+        return (
+            f"the band limit at {dep.band_limit_hz:.3g} Hz (the plateau may include its "
+            "roll-off, or the fit range its edge)"
+        )
+    if ch.fit.misfit:
+        return "the five-term model misses the curve (see the misfit warning)"
+    if ch.fit["B"].resolved or ch.fit["K"].resolved:
+        return "flicker or random walk raising the plateau's low end; the Allan fit models it"
+    return "a spectrum that is not flat where white noise should dominate"
 
 
 def fit_warnings(channels: list[ChannelAnalysis]) -> list[str]:

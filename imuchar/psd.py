@@ -1,9 +1,11 @@
 """Noise spectra of a log: Welch PSD of each axis, its white-noise plateau, and the N it gives.
 
 The spectrum is :func:`scipy.signal.welch`'s one-sided density (Hann window, 50 % overlap,
-the mean of each segment removed).  White noise N has the one-sided PSD ``2 N^2`` (the
-conventions are in :mod:`imuchar.spec.conversions`), so the plateau gives
-``N = sqrt(S1 / 2)``.
+the mean of each segment removed), computed here with numpy's FFT: importing scipy.signal
+costs 0.7 s, more than a whole ``imuchar allan`` of an hour, which now reads the spectrum of
+every channel (tests/test_psd.py checks the two agree to 1e-12).  White noise N has the
+one-sided PSD ``2 N^2`` (the conventions are in :mod:`imuchar.spec.conversions`), so the
+plateau gives ``N = sqrt(S1 / 2)``.
 
 The plateau is found without a model: the spectrum is averaged in bands a tenth of a decade
 wide, and the plateau is the longest run of bands that all stay within a factor
@@ -29,8 +31,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-import scipy.signal
 
+from imuchar.arrays import median
 from imuchar.errors import InputError, RecordTooShortError
 from imuchar.records import ImuLog, Sensor, SensorSeries
 
@@ -39,7 +41,7 @@ if TYPE_CHECKING:
 
 FloatArray = npt.NDArray[np.float64]
 
-#: Welch window (scipy.signal.get_window name) and overlap.
+#: Welch window (the scipy.signal.get_window name of :func:`hann`) and overlap.
 WINDOW = "hann"
 OVERLAP = 0.5
 #: Equivalent noise bandwidth of the Hann window, in bins: how many bins one independent
@@ -152,11 +154,41 @@ def default_segment_length(n_samples: int) -> int:
     return int(min(length, 2 ** int(math.log2(n_samples))))
 
 
+def hann(length: int) -> FloatArray:
+    """The periodic Hann window, ``scipy.signal.get_window("hann", length)``."""
+    window: FloatArray = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(length) / length)
+    return window
+
+
+def welch(
+    data: FloatArray, rate_hz: float, segment_length: int, step: int
+) -> tuple[FloatArray, FloatArray, int]:
+    """One-sided Welch density of each row of ``data`` (k, n): frequencies, PSD (k, m), and
+    the number of segments; what ``scipy.signal.welch(data, fs, "hann", segment_length,
+    segment_length - step, detrend="constant")`` gives."""
+    window = hann(segment_length)
+    scale = 1.0 / (rate_hz * float(window @ window))
+    count = (data.shape[-1] - segment_length) // step + 1
+    total = np.zeros((data.shape[0], segment_length // 2 + 1))
+    block = max(1, (1 << 20) // segment_length)  # segments a pass, a few MB of spectrum
+    view = np.lib.stride_tricks.sliding_window_view(data, segment_length, axis=-1)[:, ::step]
+    for start in range(0, count, block):
+        seg = view[:, start : start + block]
+        seg = (seg - seg.mean(axis=-1, keepdims=True)) * window
+        spectrum = np.fft.rfft(seg, axis=-1)
+        total += (spectrum.real**2 + spectrum.imag**2).sum(axis=1)
+    psd = total * (scale / count)
+    last = -1 if segment_length % 2 == 0 else None
+    psd[:, 1:last] *= 2.0
+    frequency = np.fft.rfftfreq(segment_length, 1.0 / rate_hz)
+    return frequency, psd, count
+
+
 def welch_edf(segment_length: int, n_segments: int, overlap: float = OVERLAP) -> float:
     """Equivalent degrees of freedom of a Welch estimate (Welch 1967, eq. for overlapped
     segments): ``2 K / (1 + 2 sum_j (1 - j/K) rho_j^2)``, ``rho_j`` the window's overlap
     correlation at a shift of ``j`` steps."""
-    window = scipy.signal.get_window(WINDOW, segment_length)
+    window = hann(segment_length)
     step = segment_length - int(segment_length * overlap)
     total = float(np.sum(window**2))
     correction = 0.0
@@ -185,12 +217,8 @@ def _welch(
     for a, b in pieces:
         if b - a < segment_length:
             continue
-        k = (b - a - segment_length) // step + 1
-        f, p = scipy.signal.welch(
-            data[a:b].T, fs=rate_hz, window=WINDOW, nperseg=segment_length,
-            noverlap=segment_length - step, detrend="constant", scaling="density", axis=-1,
-        )  # fmt: skip
-        weighted = np.asarray(p, dtype=np.float64) * k
+        f, p, k = welch(np.ascontiguousarray(data[a:b].T), rate_hz, segment_length, step)
+        weighted = p * k
         total = weighted if total is None else total + weighted
         frequency = np.asarray(f, dtype=np.float64)
         count += k
@@ -251,7 +279,7 @@ def find_plateau(
     for i in range(m):
         for j in range(i + MIN_PLATEAU_BANDS, m + 1):
             run = log_level[i:j]
-            deviation = np.abs(run - np.median(run))
+            deviation = np.abs(run - median(run))
             if np.all(deviation <= allowed[i:j]):
                 score = (j - i, -float(np.sum(deviation)), i, j)
                 if best is None or score[:2] > best[:2]:

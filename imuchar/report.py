@@ -84,6 +84,26 @@ def _channel_json(ch: ChannelAnalysis) -> dict[str, Any]:
         "fit_estimator": fit.curve.estimator,
         "model": _list(fit.model(ch.curve.tau_s)) if fit.goodness is not None else None,
         "fit": _fit_json(ch),
+        "departures": _departures_json(ch),
+    }
+
+
+def _departures_json(ch: ChannelAnalysis) -> dict[str, Any] | None:
+    """Band limit, tones, output step, warm-up and spectral N of one channel (SI)."""
+    d = ch.departures
+    if d is None:
+        return None
+    return {
+        "psd_n": _num(d.psd_n),
+        "psd_n_sigma": _num(d.psd_n_sigma),
+        "plateau_hz": None if d.plateau_hz is None else list(d.plateau_hz),
+        "band_limit_hz": _num(d.band_limit_hz),
+        "tones": [{"frequency_hz": t.frequency_hz, "amplitude": t.amplitude} for t in d.tones],
+        "tones_modelled": [t.frequency_hz for t in ch.fit.tones],
+        "lsb": _num(d.lsb),
+        "warmup": None
+        if d.warmup is None
+        else {"amplitude": d.warmup.amplitude, "tau_s": d.warmup.tau_s},
     }
 
 
@@ -202,6 +222,14 @@ def _worst(
             for c in analysis.sensor_channels(sensor)
             if (b := c.fit[term].upper_bound) is not None
         ]
+    if term == "N":
+        # Never below the white level a channel's own spectrum shows where its curve gives
+        # no N (a low-passed log: its bound was dropped, or would be the safe side too low).
+        values += [
+            (d.psd_n, c.name, False)
+            for c in analysis.sensor_channels(sensor)
+            if (d := c.departures) is not None and d.psd_n is not None and not c.fit[term].resolved
+        ]
     if not values:
         raise InputError(
             f"no {sensor} axis gives {term}, not even a bound; Kalibr's imu.yaml needs it: "
@@ -289,6 +317,9 @@ def format_table(analysis: LogAnalysis) -> str:
             out[-1] += f", fitted on {r.tau_min_s:.3g}-{r.tau_max_s:.3g} s ({why})"
         if g is not None and g.misfit:
             out[-1] += f"  MISFIT: sigmas x{g.sigma_inflation:.2g}"
+        found = _departures_line(ch)
+        if found:
+            out.append(f"  {found}")
         if ch.curve.tau_s.size != ch0.tau_s.size or ch.curve.rate_hz != ch0.rate_hz:
             out[-1] += (
                 f", {ch.curve.tau_s.size} taus {ch.curve.tau_s[0]:.3g}-{ch.curve.tau_s[-1]:.3g} s"
@@ -309,6 +340,9 @@ def format_table(analysis: LogAnalysis) -> str:
                 else:
                     si = ""
             line = f"{title}  {shown:<38} {si}"
+            dep = ch.departures
+            if k == "N" and dep is not None and dep.psd_n is not None:
+                line += f"   spectrum {dep.psd_n * ds.per_si:.4g} {ds.label}"
             if k == "B":
                 if ch.fit.floor is not None and ch.fit.floor_tau_s is not None:
                     line += (
@@ -319,6 +353,23 @@ def format_table(analysis: LogAnalysis) -> str:
                     line += "   no floor within the curve"
             out.append(line.rstrip())
     return "\n".join(out) + "\n"
+
+
+def _departures_line(ch: ChannelAnalysis) -> str:
+    """What the channel shows beyond the model, in one line (empty if nothing)."""
+    d = ch.departures
+    if d is None:
+        return ""
+    parts = []
+    if d.band_limit_hz is not None:
+        parts.append(f"band limit {d.band_limit_hz:.3g} Hz")
+    if d.tones:
+        parts.append("tones " + ", ".join(f"{t.frequency_hz:.3g} Hz" for t in d.tones[:4]))
+    if d.lsb is not None:
+        parts.append(f"output step {d.lsb:.3g} {ch.unit}")
+    if d.warmup is not None:
+        parts.append(f"warm-up {abs(d.warmup.amplitude):.3g} {ch.unit}, {d.warmup.tau_s:.3g} s")
+    return "; ".join(parts)
 
 
 def _duration(seconds: float) -> str:

@@ -13,8 +13,9 @@ its slope that touches the curve, read at tau = sqrt(3), 1, -, 3 and sqrt(2) s.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -24,6 +25,9 @@ from imuchar.allan.deviation import AllanDeviation
 from imuchar.errors import InputError
 from imuchar.fit.goodness import FitRange, Goodness, assess, below_extrapolation, subset
 from imuchar.fit.nnls import nnls
+
+if TYPE_CHECKING:
+    from imuchar.departures import Tone
 
 Method = Literal["lsq", "slopes"]
 METHODS: tuple[Method, ...] = ("lsq", "slopes")
@@ -122,6 +126,8 @@ class NoiseFit:
         The taus fitted (None for a curve that could not be fitted).
     goodness : Goodness or None
         How well the model describes the curve over the fit range (lsq only).
+    tones : tuple of Tone
+        Sinusoids whose Allan variance is part of the model (and was taken off the curve).
     """
 
     method: Method
@@ -131,6 +137,7 @@ class NoiseFit:
     curve: AllanDeviation = field(repr=False)
     fit_range: FitRange | None = None
     goodness: Goodness | None = None
+    tones: tuple[Tone, ...] = ()
 
     @property
     def misfit(self) -> bool:
@@ -141,9 +148,12 @@ class NoiseFit:
         return self.terms[name]
 
     def model(self, tau_s: npt.ArrayLike) -> npt.NDArray[np.float64]:
-        """The Allan deviation of the resolved terms at ``tau_s``."""
+        """The Allan deviation of the resolved terms (and the tones) at ``tau_s``."""
+        t = np.atleast_1d(np.asarray(tau_s, dtype=np.float64))
         coeff = np.array([(self.terms[k].value or 0.0) ** 2 for k in TERM_NAMES])
-        variance: npt.NDArray[np.float64] = _basis(np.atleast_1d(np.asarray(tau_s))) @ coeff
+        variance: npt.NDArray[np.float64] = _basis(t) @ coeff
+        for tone in self.tones:
+            variance = variance + tone.allan_variance(t)
         return np.sqrt(variance)
 
     def line(self, name: str, tau_s: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -162,6 +172,8 @@ def fit_noise(
     min_share: float = 0.3,
     min_significance: float = 2.0,
     fit_taus: tuple[float | None, float | None] | None = None,
+    tones: Sequence[Tone] = (),
+    max_band_tau_s: float | None = None,
 ) -> NoiseFit:
     """Fit the IEEE Std 952 terms to an Allan deviation curve.
 
@@ -183,6 +195,16 @@ def fit_noise(
     fit_taus : (float or None, float or None), optional
         The taus to fit, s (either end open).  By default every tau but the leading ones
         that a band limit (the sensor's internal filter) puts below the white-noise line.
+    tones : sequence of Tone
+        Sinusoids in the samples (:func:`imuchar.departures.find_departures` finds them):
+        their Allan variance, A^2 sin^4(pi f tau) / (pi f tau)^2, is taken off the curve
+        before the terms are fitted, and is part of the model; a tau where they make most of
+        the curve (over 80 %) is left out.
+    max_band_tau_s : float, optional
+        The longest tau a band limit may be found at, s.  A filter of -3 dB frequency f_c
+        lowers the variance by about 0.15 / (f_c tau) past its own time scale (the Allan
+        transfer function's 1/f^2 tail), 3 % at tau = 5 / f_c, so 20 / f_c is generous;
+        without it, up to half the octave points may be left out.
 
     Returns
     -------
@@ -221,16 +243,20 @@ def fit_noise(
     if unusable is not None:
         terms = {k: NoiseTerm(k, None, reason=unusable) for k in TERM_NAMES}
         return NoiseFit(method, terms, floor, floor_tau, result)
+    original = result
+    if tones:
+        result = _without_tones(result, tuple(tones))
     span = _user_span(result, fit_taus)
     if method == "slopes":
         chosen = result if span is None else subset(result, span)
         fit_range = FitRange(float(chosen.tau_s[0]), float(chosen.tau_s[-1]),
                              "auto" if span is None else "user")  # fmt: skip
         terms = _slopes(chosen)
-        return NoiseFit(method, terms, floor, floor_tau, result, fit_range)
+        return NoiseFit(method, terms, floor, floor_tau, original, fit_range, None,
+                        tuple(tones))  # fmt: skip
     thin = _thinned(result if span is None else subset(result, span))
     if span is None:
-        start, terms, sd = _band_limited_start(thin, min_share, min_significance)
+        start, terms, sd = _band_limited_start(thin, min_share, min_significance, max_band_tau_s)
     else:
         start = 0
         terms, sd = _lsq(thin, min_share, min_significance)
@@ -272,7 +298,23 @@ def fit_noise(
         k: (t if t.resolved else replace(t, upper_bound=float(bounds[i])))
         for i, (k, t) in enumerate(terms.items())
     }
-    return NoiseFit(method, terms, floor, floor_tau, result, fit_range, goodness)
+    return NoiseFit(method, terms, floor, floor_tau, original, fit_range, goodness, tuple(tones))
+
+
+#: A tau where the tones make more than this share of the curve's variance is not fitted.
+_TONE_DOMINATES = 0.8
+
+
+def _without_tones(result: AllanDeviation, tones: tuple[Tone, ...]) -> AllanDeviation:
+    """The curve less the tones' Allan variance (its intervals scaled alike), without the
+    taus the tones dominate; the tones kept on it for the model."""
+    tone_var = np.sum([t.allan_variance(result.tau_s) for t in tones], axis=0)
+    v = result.variance
+    keep = np.flatnonzero(tone_var < _TONE_DOMINATES * v)
+    factor = np.sqrt(np.maximum(v - tone_var, 0.0) / np.maximum(v, np.finfo(float).tiny))
+    reduced = replace(result, deviation=result.deviation * factor,
+                      lower=result.lower * factor, upper=result.upper * factor)  # fmt: skip
+    return subset(reduced, keep) if keep.size < result.tau_s.size else reduced
 
 
 def _user_span(
@@ -300,13 +342,15 @@ _MIN_FIT_POINTS = 5
 
 
 def _band_limited_start(
-    thin: AllanDeviation, min_share: float, min_significance: float
+    thin: AllanDeviation, min_share: float, min_significance: float, max_tau_s: float | None
 ) -> tuple[int, dict[str, NoiseTerm], npt.NDArray[np.float64]]:
     """The first point of the fit: past the leading points that lie below the model fitted to
     the points after them (:func:`imuchar.fit.goodness.below_extrapolation`), and the fit
     from there."""
     n = thin.tau_s.size
     limit = min(int(n * _MAX_BAND_SHARE), n - _MIN_FIT_POINTS)
+    if max_tau_s is not None:
+        limit = min(limit, int(np.searchsorted(thin.tau_s, max_tau_s, side="right")))
     start = 0
     terms, sd = _lsq(thin, min_share, min_significance)
     while start < limit:

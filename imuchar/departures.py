@@ -1,0 +1,297 @@
+"""How one channel departs from the IEEE 952 model: band limit, tones, output step, warm-up.
+
+Each finding is read from the samples or their spectrum, not from the Allan curve the fit
+uses, so that it can say why a fit misses: the -3 dB frequency of the sensor's internal
+filter, narrow spectral lines (vibration, electrical tones) with their amplitudes, the
+output step (LSB) the samples sit on, and an exponential settling of the bias after
+power-on.  The white-noise plateau of the spectrum gives a second N to hold the Allan N
+against (:mod:`imuchar.psd`).
+
+The spectrum is that of at most :data:`SPECTRUM_SAMPLES` samples of the channel (the first
+ones of its longest stretch without a gap or a move), so its cost does not grow with the
+record: about 3 ms a channel.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from imuchar.allan.chi2 import chi2_quantile
+from imuchar.arrays import median, unique
+from imuchar.psd import HANN_ENBW_BINS, find_plateau, welch, welch_edf
+
+FloatArray = npt.NDArray[np.float64]
+
+#: The samples whose spectrum is read (about 5.5 minutes at 200 Hz), and its segment length.
+SPECTRUM_SAMPLES = 1 << 16
+SEGMENT = 4096
+#: A spectral line: a bin above the spectrum's running median by its chi-squared
+#: 1 - :data:`LINE_FALSE_ALARM` quantile (so about one false line in 10^4 spectra).
+LINE_FALSE_ALARM = 1e-4 / SEGMENT
+#: Bins each side of the running median that the lines are held against.
+LINE_BASELINE_BINS = 8
+#: The band limit is where the spectrum falls to half its white-noise plateau (-3 dB).
+HALF_POWER = 0.5
+#: A warm-up counts when its exponential's amplitude passes this many times the change a
+#: stationary process of the channel's Allan deviation makes over its time constant.
+WARMUP_SIGMAS = 6.0
+
+
+@dataclass(frozen=True)
+class Tone:
+    """A narrow spectral line.
+
+    Attributes
+    ----------
+    frequency_hz : float
+    amplitude : float
+        Peak amplitude of the sinusoid it stands for, SI (rad/s, m/s^2): ``sqrt(2 P)`` for
+        the line's power ``P`` above the spectrum around it.
+    """
+
+    frequency_hz: float
+    amplitude: float
+
+    def allan_variance(self, tau_s: FloatArray) -> FloatArray:
+        """The Allan variance of ``amplitude sin(2 pi f t)``: A^2 sin^4(pi f tau)/(pi f tau)^2
+        (IEEE Std 952-1997, annex C.2; a sinusoid's Allan variance)."""
+        x = np.pi * self.frequency_hz * np.asarray(tau_s, dtype=np.float64)
+        out: FloatArray = self.amplitude**2 * np.sin(x) ** 4 / x**2
+        return out
+
+
+@dataclass(frozen=True)
+class Warmup:
+    """An exponential settling of the bias at the start: ``amplitude exp(-t / tau_s)``.
+
+    Attributes
+    ----------
+    amplitude : float
+        SI, at the first sample.
+    tau_s : float
+        Time constant, s.
+    """
+
+    amplitude: float
+    tau_s: float
+
+    @property
+    def settled_s(self) -> float:
+        """When it is within 2 % of its amplitude (4 time constants), s."""
+        return 4.0 * self.tau_s
+
+
+@dataclass(frozen=True)
+class Departures:
+    """What one channel shows beyond the five-term model.
+
+    Attributes
+    ----------
+    psd_n : float or None
+        N from the spectrum's white-noise plateau, SI (``sqrt(S1 / 2)``); None without one.
+    psd_n_sigma : float or None
+        Its statistical standard error, SI.
+    plateau_hz : tuple of float or None
+        The plateau's band, Hz.
+    band_limit_hz : float or None
+        Where the spectrum above the plateau falls to half the plateau (-3 dB), Hz; None if
+        it stays up to the Nyquist frequency.
+    tones : tuple of Tone
+        Narrow lines, the strongest first (at most 8).
+    lsb : float or None
+        The output step the samples sit on, SI; None if they do not sit on one.
+    warmup : Warmup or None
+    """
+
+    psd_n: float | None = None
+    psd_n_sigma: float | None = None
+    plateau_hz: tuple[float, float] | None = None
+    band_limit_hz: float | None = None
+    tones: tuple[Tone, ...] = ()
+    lsb: float | None = None
+    warmup: Warmup | None = None
+
+
+def output_step(y: FloatArray, points: int = 20_000) -> float | None:
+    """The step the samples sit on (the LSB times the scale), or None.
+
+    On a strided subsample: the smallest difference between distinct values, refined, if
+    every difference is a whole multiple of it (within 1e-3 of a step) and the values span
+    at least 3 steps.
+    """
+    sub = y[:: max(1, y.size // points)]
+    values = unique(sub)
+    if values.size < 3:
+        return None
+    gaps = np.diff(values)
+    step = float(gaps.min())
+    if not step > 0 or (values[-1] - values[0]) < 3 * step:
+        return None
+    multiples = gaps / step
+    whole = np.round(multiples)
+    if np.max(np.abs(multiples - whole)) > 1e-3 or np.max(whole) > 1e4:
+        return None
+    return float(np.sum(gaps) / np.sum(whole))
+
+
+def _running_median(p: FloatArray, half: int) -> FloatArray:
+    padded = np.pad(p, half, mode="edge")
+    view = np.lib.stride_tricks.sliding_window_view(padded, 2 * half + 1)
+    out: FloatArray = np.partition(view, half, axis=-1)[:, half]
+    return out
+
+
+#: Bins next to a candidate line left out of its baseline (the Hann window's leakage).
+_LINE_GUARD = 2
+
+
+def _line_baseline(psd: FloatArray) -> FloatArray:
+    """Per bin, the larger of the medians of the bins to its left and to its right (each
+    :data:`LINE_BASELINE_BINS` wide, past a guard of 2): on a sloping spectrum (flicker's
+    1/f near DC) the higher side, so a slope is not a line; NaN where a side is short."""
+    n, w, g = psd.size, LINE_BASELINE_BINS, _LINE_GUARD
+    out = np.full(n, np.nan)
+    if n < 2 * (w + g) + 1:
+        return out
+    view = np.lib.stride_tricks.sliding_window_view(psd, w)
+    medians = np.partition(view, w // 2, axis=-1)[:, w // 2]  # medians[k]: bins k..k+w-1
+    centre = np.arange(w + g, n - w - g)
+    left = medians[centre - g - w]
+    right = medians[centre + g + 1]
+    out[centre] = np.maximum(left, right)
+    return out
+
+
+def spectral_lines(
+    frequency: FloatArray, psd: FloatArray, edf: float, lowest_hz: float
+) -> tuple[Tone, ...]:
+    """Narrow lines: runs of bins above the spectrum on both their sides by more than the
+    chi-squared false-alarm quantile, each valued by its power above that baseline."""
+    baseline = _line_baseline(psd)
+    if not np.isfinite(baseline).any():
+        return ()
+    # A bin's ratio to a median of white bins is about chi2(edf) / edf.
+    limit = float(chi2_quantile(1.0 - LINE_FALSE_ALARM, edf)[()]) / edf
+    above = np.zeros(psd.size, dtype=bool)
+    ok = np.isfinite(baseline)
+    above[ok] = (psd[ok] > limit * baseline[ok]) & (frequency[ok] > lowest_hz)
+    df = float(frequency[1] - frequency[0])
+    tones: list[Tone] = []
+    i = 0
+    n = psd.size
+    while i < n:
+        if not above[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and above[j + 1]:
+            j += 1
+        # the line's bins: the run and the window's leakage either side
+        a, b = max(1, i - _LINE_GUARD), min(n - 1, j + _LINE_GUARD + 1)
+        base = baseline[a:b]
+        base = np.where(np.isfinite(base), base, np.nanmin(base))
+        excess = np.maximum(psd[a:b] - base, 0.0)
+        power = float(np.sum(excess)) * df
+        centre = float(np.sum(frequency[a:b] * excess) / max(float(np.sum(excess)), 1e-300))
+        tones.append(Tone(centre, math.sqrt(2.0 * power)))
+        i = b
+    tones.sort(key=lambda t: -t.amplitude)
+    return tuple(tones[:8])
+
+
+def _band_limit(frequency: FloatArray, psd: FloatArray, plateau_level: float,
+                plateau_high_hz: float) -> float | None:  # fmt: skip
+    """The first frequency above the plateau where the spectrum (a running median of 5 bins)
+    is below half the plateau, if a tenth-decade band there is too; or None.  The Nyquist
+    bin, which holds half the density of the others, is left out."""
+    upper = frequency[:-1] > plateau_high_hz
+    if np.count_nonzero(upper) < 5:
+        return None
+    f, p = frequency[:-1][upper], psd[:-1][upper]
+    n_edges = max(2, math.ceil(10 * math.log10(f[-1] / f[0])) + 1)
+    edges = np.geomspace(f[0], f[-1] * (1 + 1e-12), n_edges)
+    index = np.searchsorted(edges, f, side="right") - 1
+    smooth = _running_median(p, 2)
+    for k in range(edges.size - 1):
+        inside = index == k
+        if inside.any() and float(np.mean(p[inside])) < HALF_POWER * plateau_level:
+            below = np.flatnonzero(smooth < HALF_POWER * plateau_level)
+            return float(f[below[0]]) if below.size else float(edges[k])
+    return None
+
+
+def _warmup(y: FloatArray, rate_hz: float, adev_at: object) -> Warmup | None:
+    """An exponential settling at the start, if it stands out of the channel's wander.
+
+    The means of 100 windows over the first half of the record are fitted with ``c + a
+    exp(-t / tau)`` for tau on a grid (a and c by linear least squares); the best tau counts
+    when ``|a|`` passes :data:`WARMUP_SIGMAS` times ``sqrt(2)`` times the Allan deviation at
+    tau (what a stationary process changes by over that time).
+    """
+    half = y.size // 2
+    windows = 100
+    w = half // windows
+    if w < 2:
+        return None
+    means = y[: windows * w].reshape(windows, w).mean(axis=1)
+    t = (np.arange(windows) + 0.5) * w / rate_hz
+    best: tuple[float, float, float] | None = None  # (residual, a, tau)
+    for tau in np.geomspace(t[1], t[-1] / 2.0, 24):
+        basis = np.column_stack([np.ones(windows), np.exp(-t / tau)])
+        coef, *_ = np.linalg.lstsq(basis, means, rcond=None)
+        residual = float(np.sum((basis @ coef - means) ** 2))
+        if best is None or residual < best[0]:
+            best = (residual, float(coef[1]), float(tau))
+    if best is None:
+        return None
+    _, amplitude, tau = best
+    deviation = adev_at(tau)  # type: ignore[operator]
+    if deviation is None or not abs(amplitude) > WARMUP_SIGMAS * math.sqrt(2.0) * deviation:
+        return None
+    return Warmup(amplitude, tau)
+
+
+def find_departures(y: FloatArray, rate_hz: float, adev_at: object | None = None) -> Departures:
+    """Band limit, tones, output step, warm-up and the spectral N of one channel.
+
+    Parameters
+    ----------
+    y : ndarray, shape (n,)
+        Samples of one stretch without gaps or moves, SI.
+    rate_hz : float
+    adev_at : callable, optional
+        ``tau_s -> Allan deviation`` of the channel (or None where unknown), for the
+        warm-up's yardstick; without it no warm-up is looked for.
+    """
+    lsb = output_step(y)
+    warmup = _warmup(y, rate_hz, adev_at) if adev_at is not None else None
+    part = y[:SPECTRUM_SAMPLES]
+    length = min(SEGMENT, 1 << int(math.log2(max(part.size // 8, 16))))
+    if part.size < 4 * length or length < 256:
+        return Departures(lsb=lsb, warmup=warmup)
+    step = length // 2
+    frequency, psd2, count = welch(part[np.newaxis, :], rate_hz, length, step)
+    psd = psd2[0]
+    edf = welch_edf(length, count)
+    plateau = find_plateau(frequency, psd, edf)
+    tones = spectral_lines(frequency, psd, edf, lowest_hz=2.0 * rate_hz / length)
+    if not plateau.found:
+        return Departures(tones=tones, lsb=lsb, warmup=warmup)
+    n = plateau.n
+    independent = max(plateau.n_bins / HANN_ENBW_BINS, 1.0)
+    rel = math.sqrt(2.0 / (edf * independent)) / 2.0  # on N, half that on the PSD
+    band = _band_limit(frequency, psd, plateau.psd_one_sided, plateau.f_high_hz)
+    return Departures(
+        psd_n=n, psd_n_sigma=None if n is None else n * rel,
+        plateau_hz=(plateau.f_low_hz, plateau.f_high_hz), band_limit_hz=band,
+        tones=tones, lsb=lsb, warmup=warmup,
+    )  # fmt: skip
+
+
+def median_step(values: FloatArray) -> float:
+    """The median absolute first difference (a robust scale of sample-to-sample change)."""
+    return float(median(np.abs(np.diff(values))))
