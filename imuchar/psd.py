@@ -177,11 +177,11 @@ def welch(
         seg = (seg - seg.mean(axis=-1, keepdims=True)) * window
         spectrum = np.fft.rfft(seg, axis=-1)
         total += (spectrum.real**2 + spectrum.imag**2).sum(axis=1)
-    psd = total * (scale / count)
+    psd: FloatArray = total * (scale / count)
     last = -1 if segment_length % 2 == 0 else None
     psd[:, 1:last] *= 2.0
-    frequency = np.fft.rfftfreq(segment_length, 1.0 / rate_hz)
-    return frequency, psd, count
+    frequency: FloatArray = np.fft.rfftfreq(segment_length, 1.0 / rate_hz).astype(np.float64)
+    return frequency, psd, int(count)
 
 
 def welch_edf(segment_length: int, n_segments: int, overlap: float = OVERLAP) -> float:
