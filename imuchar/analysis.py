@@ -23,7 +23,7 @@ from imuchar.checks import (
     spike_warning,
     unit_warnings,
 )
-from imuchar.departures import Departures, Tone, find_departures
+from imuchar.departures import Departures, Tone, find_departures, find_warmup
 from imuchar.errors import InputError
 from imuchar.fit import FITTABLE, Method, NoiseFit, fit_noise
 from imuchar.motion import Stillness, find_motion, still_pieces, window
@@ -169,7 +169,7 @@ def analyse_channel(
     if not stuck and y.size:
         edges = [0, *(segments or []), y.size]
         a, b = max(itertools.pairwise(edges), key=lambda e: e[1] - e[0])
-        departures = find_departures(y[a:b], rate, _interpolated(fitted_curve))
+        departures = find_departures(y[a:b], rate)
     tones = () if departures is None else _significant(departures.tones, fitted_curve)
     # A band limit distorts the curve to about 5 / f_c (see fit_noise); without one in the
     # spectrum, the filter is at or past the Nyquist frequency.
@@ -178,6 +178,9 @@ def analyse_channel(
         corner = departures.band_limit_hz
     fit = fit_noise(fitted_curve, method=method, fit_taus=fit_taus, tones=tones,
                     max_band_tau_s=20.0 / corner)  # fmt: skip
+    if departures is not None:
+        first = y[: edges[1]]  # the warm-up is at the start of the record
+        departures = replace(departures, warmup=find_warmup(first, rate, _yardstick(fit)))
     return ChannelAnalysis(
         name, series.sensor, series.unit, mean, curve, fit, spikes,
         outliers == "remove" and spikes.index.size > 0, clipped, departures,
@@ -197,14 +200,18 @@ def _significant(tones: tuple[Tone, ...], curve: AllanDeviation) -> tuple[Tone, 
     return tuple(t for t in tones if float(np.max(t.allan_variance(curve.tau_s) / v)) >= TONE_SHARE)
 
 
-def _interpolated(curve: AllanDeviation) -> Callable[[float], float | None]:
-    """``tau -> deviation``, log-log interpolated within the curve, None outside it."""
+def _yardstick(fit: NoiseFit) -> Callable[[float], float | None]:
+    """``tau -> deviation`` of the fitted model (the larger of it and the curve, log-log
+    interpolated, where the model misses), None outside the curve."""
+    curve = fit.curve
 
     def at(tau_s: float) -> float | None:
         if curve.tau_s.size < 2 or not curve.tau_s[0] <= tau_s <= curve.tau_s[-1]:
             return None
-        return float(np.exp(np.interp(math.log(tau_s), np.log(curve.tau_s),
-                                      np.log(np.maximum(curve.deviation, 1e-300)))))  # fmt: skip
+        logs = np.log(np.maximum(curve.deviation, 1e-300))
+        measured = float(np.exp(np.interp(math.log(tau_s), np.log(curve.tau_s), logs)))
+        model = float(fit.model([tau_s])[0])
+        return max(model, measured) if fit.misfit or model == 0 else model
 
     return at
 

@@ -224,13 +224,16 @@ def _band_limit(frequency: FloatArray, psd: FloatArray, plateau_level: float,
     return None
 
 
-def _warmup(y: FloatArray, rate_hz: float, adev_at: object) -> Warmup | None:
+def find_warmup(y: FloatArray, rate_hz: float, adev_at: object) -> Warmup | None:
     """An exponential settling at the start, if it stands out of the channel's wander.
 
     The means of 100 windows over the first half of the record are fitted with ``c + a
-    exp(-t / tau)`` for tau on a grid (a and c by linear least squares); the best tau counts
-    when ``|a|`` passes :data:`WARMUP_SIGMAS` times ``sqrt(2)`` times the Allan deviation at
-    tau (what a stationary process changes by over that time).
+    exp(-t / tau)`` for tau on a grid up to an eighth of that half (so that it settles,
+    within 2 %, inside it; a and c by linear least squares).  The best tau counts when
+    ``|a|`` passes :data:`WARMUP_SIGMAS` times ``sqrt(3)`` times the Allan deviation at
+    ``4 tau``: the rms change of a random walk of that Allan deviation over the span in
+    which the exponential settles (``K^2 T`` against ``K^2 T / 3``), the largest of the
+    stationary processes' (white noise and flicker change less).
     """
     half = y.size // 2
     windows = 100
@@ -240,7 +243,7 @@ def _warmup(y: FloatArray, rate_hz: float, adev_at: object) -> Warmup | None:
     means = y[: windows * w].reshape(windows, w).mean(axis=1)
     t = (np.arange(windows) + 0.5) * w / rate_hz
     best: tuple[float, float, float] | None = None  # (residual, a, tau)
-    for tau in np.geomspace(t[1], t[-1] / 2.0, 24):
+    for tau in np.geomspace(t[1], t[-1] / 8.0, 20):
         basis = np.column_stack([np.ones(windows), np.exp(-t / tau)])
         coef, *_ = np.linalg.lstsq(basis, means, rcond=None)
         residual = float(np.sum((basis @ coef - means) ** 2))
@@ -249,8 +252,8 @@ def _warmup(y: FloatArray, rate_hz: float, adev_at: object) -> Warmup | None:
     if best is None:
         return None
     _, amplitude, tau = best
-    deviation = adev_at(tau)  # type: ignore[operator]
-    if deviation is None or not abs(amplitude) > WARMUP_SIGMAS * math.sqrt(2.0) * deviation:
+    deviation = adev_at(4.0 * tau)  # type: ignore[operator]
+    if deviation is None or not abs(amplitude) > WARMUP_SIGMAS * math.sqrt(3.0) * deviation:
         return None
     return Warmup(amplitude, tau)
 
@@ -265,10 +268,11 @@ def find_departures(y: FloatArray, rate_hz: float, adev_at: object | None = None
     rate_hz : float
     adev_at : callable, optional
         ``tau_s -> Allan deviation`` of the channel (or None where unknown), for the
-        warm-up's yardstick; without it no warm-up is looked for.
+        warm-up's yardstick; without it no warm-up is looked for.  The fitted model is the
+        better yardstick: the curve's own long-tau points scatter by tens of per cent.
     """
     lsb = output_step(y)
-    warmup = _warmup(y, rate_hz, adev_at) if adev_at is not None else None
+    warmup = find_warmup(y, rate_hz, adev_at) if adev_at is not None else None
     part = y[:SPECTRUM_SAMPLES]
     length = min(SEGMENT, 1 << int(math.log2(max(part.size // 8, 16))))
     if part.size < 4 * length or length < 256:

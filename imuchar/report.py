@@ -226,7 +226,7 @@ def _worst(
         # Never below the white level a channel's own spectrum shows where its curve gives
         # no N (a low-passed log: its bound was dropped, or would be the safe side too low).
         values += [
-            (d.psd_n, c.name, False)
+            (d.psd_n, f"the spectrum's white level of {c.name}", True)
             for c in analysis.sensor_channels(sensor)
             if (d := c.departures) is not None and d.psd_n is not None and not c.fit[term].resolved
         ]

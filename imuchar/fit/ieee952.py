@@ -128,6 +128,9 @@ class NoiseFit:
         How well the model describes the curve over the fit range (lsq only).
     tones : tuple of Tone
         Sinusoids whose Allan variance is part of the model (and was taken off the curve).
+    band_deficit : float
+        What a band limit takes off the variance past the fit range's start: the model has
+        ``- 3 band_deficit / tau^2`` (0 when there is no band limit), SI unit^2 s^2.
     """
 
     method: Method
@@ -138,6 +141,7 @@ class NoiseFit:
     fit_range: FitRange | None = None
     goodness: Goodness | None = None
     tones: tuple[Tone, ...] = ()
+    band_deficit: float = 0.0
 
     @property
     def misfit(self) -> bool:
@@ -154,6 +158,8 @@ class NoiseFit:
         variance: npt.NDArray[np.float64] = _basis(t) @ coeff
         for tone in self.tones:
             variance = variance + tone.allan_variance(t)
+        if self.band_deficit:  # valid in the fit range; below it, no less than nothing
+            variance = np.maximum(variance - 3.0 * self.band_deficit / t**2, 0.0)
         return np.sqrt(variance)
 
     def line(self, name: str, tau_s: npt.ArrayLike) -> npt.NDArray[np.float64]:
@@ -256,10 +262,12 @@ def fit_noise(
                         tuple(tones))  # fmt: skip
     thin = _thinned(result if span is None else subset(result, span))
     if span is None:
-        start, terms, sd = _band_limited_start(thin, min_share, min_significance, max_band_tau_s)
+        start, terms, sd, d2 = _band_limited_start(
+            thin, min_share, min_significance, max_band_tau_s
+        )
     else:
-        start = 0
-        terms, sd = _lsq(thin, min_share, min_significance)
+        start, d2 = 0, 0.0
+        terms, sd, _ = _lsq(thin, min_share, min_significance)
     fitted = subset(thin, np.arange(start, thin.tau_s.size))
     band = float(fitted.tau_s[0]) if start > 0 else None
     fit_range = FitRange(float(fitted.tau_s[0]), float(fitted.tau_s[-1]),
@@ -272,9 +280,14 @@ def fit_noise(
     dropped_b = consistent["B"].value is None and terms["B"].value is not None
     terms = consistent
     coeff = np.array([(terms[k].value or 0.0) ** 2 for k in TERM_NAMES])
+
+    def variance(tau: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        out: npt.NDArray[np.float64] = _basis(tau) @ coeff - 3.0 * d2 / tau**2
+        return out
+
     goodness = assess(
-        fitted, _basis(fitted.tau_s) @ coeff, sum(t.resolved for t in terms.values()), sd,
-        (dense, _basis(dense.tau_s) @ coeff),
+        fitted, variance(fitted.tau_s), sum(t.resolved for t in terms.values()) + (d2 > 0), sd,
+        (dense, variance(dense.tau_s)),
     )  # fmt: skip
     if dropped_b and not goodness.misfit:  # the model without it misses the floor
         goodness = replace(goodness, misfit=True, sigma_inflation=max(
@@ -298,7 +311,9 @@ def fit_noise(
         k: (t if t.resolved else replace(t, upper_bound=float(bounds[i])))
         for i, (k, t) in enumerate(terms.items())
     }
-    return NoiseFit(method, terms, floor, floor_tau, original, fit_range, goodness, tuple(tones))
+    return NoiseFit(
+        method, terms, floor, floor_tau, original, fit_range, goodness, tuple(tones), d2
+    )
 
 
 #: A tau where the tones make more than this share of the curve's variance is not fitted.
@@ -343,19 +358,19 @@ _MIN_FIT_POINTS = 5
 
 def _band_limited_start(
     thin: AllanDeviation, min_share: float, min_significance: float, max_tau_s: float | None
-) -> tuple[int, dict[str, NoiseTerm], npt.NDArray[np.float64]]:
+) -> tuple[int, dict[str, NoiseTerm], npt.NDArray[np.float64], float]:
     """The first point of the fit: past the leading points that lie below the model fitted to
     the points after them (:func:`imuchar.fit.goodness.below_extrapolation`), and the fit
-    from there."""
+    from there: with the band limit's deficit (see :func:`_lsq`) where one was found."""
     n = thin.tau_s.size
     limit = min(int(n * _MAX_BAND_SHARE), n - _MIN_FIT_POINTS)
     if max_tau_s is not None:
         limit = min(limit, int(np.searchsorted(thin.tau_s, max_tau_s, side="right")))
     start = 0
-    terms, sd = _lsq(thin, min_share, min_significance)
+    terms, sd, _ = _lsq(thin, min_share, min_significance)
     while start < limit:
         rest = subset(thin, np.arange(start + 1, n))
-        rest_terms, rest_sd = _lsq(rest, min_share, min_significance)
+        rest_terms, rest_sd, _ = _lsq(rest, min_share, min_significance)
         parts = _basis(thin.tau_s[start : start + 1])[0] * np.array(
             [(rest_terms[k].value or 0.0) ** 2 for k in TERM_NAMES]
         )
@@ -373,7 +388,10 @@ def _band_limited_start(
             break
         start += 1
         terms, sd = rest_terms, rest_sd
-    return start, terms, sd
+    if start == 0:
+        return 0, terms, sd, 0.0
+    terms, sd, d2 = _lsq(subset(thin, np.arange(start, n)), min_share, min_significance, True)
+    return start, terms, sd, d2
 
 
 def _consistent_b(
@@ -499,24 +517,35 @@ def _weighted_nnls(
 
 
 def _lsq(
-    result: AllanDeviation, min_share: float, min_significance: float
-) -> tuple[dict[str, NoiseTerm], npt.NDArray[np.float64]]:
-    """The terms, and the standard errors of the points that the final fit weighted by."""
+    result: AllanDeviation, min_share: float, min_significance: float, deficit: bool = False
+) -> tuple[dict[str, NoiseTerm], npt.NDArray[np.float64], float]:
+    """The terms, the standard errors of the points that the final fit weighted by, and the
+    band limit's deficit (the coefficient of -3 / tau^2 in the variance; 0 unless
+    ``deficit``).
+
+    A filter of -3 dB frequency f_c takes about N^2 0.15 / (f_c tau^2) off the variance at
+    taus past its time scale (the Allan transfer function's 1/f^2 tail beyond f_c): the shape
+    of the quantization term with the opposite sign.  With ``deficit`` it is fitted as a
+    term of its own, never reported as a noise term.
+    """
     tau = result.tau_s
     a = _basis(tau)
+    if deficit:
+        a = np.column_stack([a, -a[:, 0]])
     nu = np.maximum(result.edf, 1e-3)
     # Overlapping estimates at neighbouring taus are correlated, so the covariance of an
     # independent-points fit is too small: count the points of one octave as one point, and
     # scale the reported sigma by CORRELATION_INFLATION (see its comment).
     octaves = max(math.log2(tau[-1] / tau[0]), 1.0)
     per_octave = max(1.0, (tau.size - 1) / octaves)
-    allowed = np.ones(5, dtype=bool)
+    allowed = np.ones(a.shape[1], dtype=bool)
     while True:
         coeff, cov = _weighted_nnls(a, result.variance, nu, allowed)
         sd_c = np.sqrt(np.maximum(np.diag(cov), 0.0) * per_octave)
         model = a @ coeff
         share = (a * coeff) / np.where(model > 0, model, 1.0)[:, None]
         passes = (coeff > 0) & (share.max(axis=0) >= min_share) & (coeff >= min_significance * sd_c)
+        passes[5:] = True  # the deficit is a nuisance term: the fit sets it, never drops it
         failing = np.flatnonzero(allowed & ~passes)
         if failing.size == 0:
             break
@@ -544,7 +573,8 @@ def _lsq(
             terms[name] = NoiseTerm(name, None, reason=_reason(name, result))
     model = a @ coeff
     sd = np.where(model > 0, model, result.variance) * np.sqrt(2.0 / nu)
-    return terms, sd  # fit_noise sets the upper bounds of the terms not resolved
+    d2 = float(coeff[5]) if deficit else 0.0
+    return terms, sd, d2  # fit_noise sets the upper bounds of the terms not resolved
 
 
 def _local_slope(result: AllanDeviation, i: int) -> float:
