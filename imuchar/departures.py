@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.allan.chi2 import chi2_quantile
-from imuchar.arrays import median, unique
+from imuchar.arrays import median, output_step
 from imuchar.psd import HANN_ENBW_BINS, find_plateau, welch, welch_edf
 
 FloatArray = npt.NDArray[np.float64]
@@ -114,28 +114,6 @@ class Departures:
     tones: tuple[Tone, ...] = ()
     lsb: float | None = None
     warmup: Warmup | None = None
-
-
-def output_step(y: FloatArray, points: int = 20_000) -> float | None:
-    """The step the samples sit on (the LSB times the scale), or None.
-
-    On a strided subsample: the smallest difference between distinct values, refined, if
-    every difference is a whole multiple of it (within 1e-3 of a step) and the values span
-    at least 3 steps.
-    """
-    sub = y[:: max(1, y.size // points)]
-    values = unique(sub)
-    if values.size < 3:
-        return None
-    gaps = np.diff(values)
-    step = float(gaps.min())
-    if not step > 0 or (values[-1] - values[0]) < 3 * step:
-        return None
-    multiples = gaps / step
-    whole = np.round(multiples)
-    if np.max(np.abs(multiples - whole)) > 1e-3 or np.max(whole) > 1e4:
-        return None
-    return float(np.sum(gaps) / np.sum(whole))
 
 
 def _running_median(p: FloatArray, half: int) -> FloatArray:

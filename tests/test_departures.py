@@ -14,7 +14,8 @@ import pytest
 
 from imuchar.allan.deviation import allan_deviation
 from imuchar.analysis import ChannelAnalysis, analyse_log, departure_warnings
-from imuchar.departures import Tone, find_departures, output_step
+from imuchar.arrays import output_step
+from imuchar.departures import Tone, find_departures
 from imuchar.fit import fit_noise
 from imuchar.report import kalibr_yaml
 from imuchar.simulate import CONSUMER_ACCEL, CONSUMER_GYRO, NoiseModel, simulate

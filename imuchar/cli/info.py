@@ -64,5 +64,8 @@ def info(log: str, time_source: str | None) -> None:
             )
         if len(tm.gaps) > 10:
             click.echo(f"  ... and {len(tm.gaps) - 10} shorter gaps")
+        stepped = [f"{name} {step:.4g}" for name, step in t.steps if step is not None]
+        if stepped:
+            click.echo(f"  output step (LSB, SI): {', '.join(stepped)}")
     for warning in found.warnings:
         click.echo(f"imuchar: warning: {warning}", err=True)

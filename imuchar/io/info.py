@@ -7,9 +7,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
 
+import numpy as np
+
+from imuchar.arrays import output_step
 from imuchar.errors import ImucharError
 from imuchar.io.messages import IMU, IMU_TYPES, TopicInfo
-from imuchar.records import Timing
+from imuchar.records import SensorSeries, Timing
 
 
 @dataclass(frozen=True)
@@ -25,12 +28,16 @@ class TopicReport:
         ``header`` or ``log``: which stamps ``timing`` describes.
     problem : str or None
         Why the topic could not be read, when it could not.
+    steps : tuple of (str, float or None)
+        For IMU topics: each channel and the output step (LSB) its samples sit on, SI, or
+        None if they sit on none (:func:`imuchar.arrays.output_step`).
     """
 
     info: TopicInfo
     timing: Timing | None = None
     time_source: str | None = None
     problem: str | None = None
+    steps: tuple[tuple[str, float | None], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -55,6 +62,13 @@ class LogInfo:
     size_bytes: int
     topics: tuple[TopicReport, ...]
     warnings: tuple[str, ...]
+
+
+def _steps(series: SensorSeries) -> tuple[tuple[str, float | None], ...]:
+    return tuple(
+        (name, output_step(np.ascontiguousarray(series.data[:, i])))
+        for i, name in enumerate(series.channel_names)
+    )
 
 
 def _size(path: Path) -> int:
@@ -101,6 +115,7 @@ def describe_log(
                 ),
                 s.timing,
                 log.source.time_source,
+                steps=_steps(s),
             )
             for s in log.sensors
         )  # fmt: skip
@@ -126,7 +141,8 @@ def describe_log(
             reports_list.append(TopicReport(info, problem=str(exc)))
             continue
         series = log.sensors[0]
-        reports_list.append(TopicReport(info, series.timing, log.source.time_source))
+        steps = tuple(step for s in log.sensors for step in _steps(s))
+        reports_list.append(TopicReport(info, series.timing, log.source.time_source, steps=steps))
         warnings.extend(w for w in log.warnings if w not in warnings)
     return LogInfo(
         str(path), fmt.name, fmt.description, _size(target), tuple(reports_list), tuple(warnings)

@@ -32,3 +32,15 @@ def test_info_on_a_missing_file_is_one_line() -> None:
     result = CliRunner().invoke(cli, ["info", "no/such.mcap"])
     assert result.exit_code == 1
     assert result.stderr.strip().startswith("imuchar: error:") and "no/such.mcap" in result.stderr
+
+
+def test_info_names_the_output_step_of_quantized_channels(tmp_path: Path) -> None:
+    # The simulator rounds to the step (its own code); info reads it back off the samples.
+    log = tmp_path / "q.mcap"
+    made = CliRunner().invoke(cli, ["simulate", str(log), "--rate", "100", "--duration", "2m",
+                                    "--gyro-lsb", "0.001", "--seed", "1"])  # fmt: skip
+    assert made.exit_code == 0, made.output
+    result = CliRunner().invoke(cli, ["info", str(log)])
+    assert result.exit_code == 0, result.output
+    assert "output step (LSB, SI): gyro_x 0.001, gyro_y 0.001, gyro_z 0.001" in result.stdout
+    assert "accel_x" not in result.stdout.split("output step")[1]  # not quantized
