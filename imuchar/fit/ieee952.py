@@ -354,6 +354,9 @@ def _user_span(
 #: this many points stay in the fit.
 _MAX_BAND_SHARE = 0.5
 _MIN_FIT_POINTS = 5
+#: How much flatter (in log-log slope of the variance) the first segment must be than the
+#: second for the start to be looked at as band-limited.
+_CONCAVE_TOLERANCE = 0.02
 
 
 def _band_limited_start(
@@ -364,10 +367,16 @@ def _band_limited_start(
     from there: with the band limit's deficit (see :func:`_lsq`) where one was found."""
     n = thin.tau_s.size
     limit = min(int(n * _MAX_BAND_SHARE), n - _MIN_FIT_POINTS)
-    if max_tau_s is not None:
-        limit = min(limit, int(np.searchsorted(thin.tau_s, max_tau_s, side="right")))
-    start = 0
     terms, sd, _ = _lsq(thin, min_share, min_significance)
+    if n >= 3 and np.all(thin.variance[:3] > 0):
+        # The model's log-log curve is convex: its slope never falls as tau grows.  A band
+        # limit makes the first segment flatter than the next (concave); a start that is not
+        # concave has none, and needs no second fit to say so.
+        lt, lv = np.log(thin.tau_s[:3]), np.log(thin.variance[:3])
+        first, second = (lv[1] - lv[0]) / (lt[1] - lt[0]), (lv[2] - lv[1]) / (lt[2] - lt[1])
+        if first <= second + _CONCAVE_TOLERANCE:
+            return 0, terms, sd, 0.0
+    start = 0
     while start < limit:
         rest = subset(thin, np.arange(start + 1, n))
         rest_terms, rest_sd, _ = _lsq(rest, min_share, min_significance)
