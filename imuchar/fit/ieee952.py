@@ -439,15 +439,18 @@ MIN_EDF = 8.0
 
 
 def _floor(result: AllanDeviation) -> tuple[float | None, float | None]:
-    """The minimum of the reliable part of the curve, if it is a minimum and not its end."""
+    """The minimum of the reliable part of the curve, if it is a minimum and not the end of a
+    curve still falling."""
     reliable = np.flatnonzero(result.edf >= MIN_EDF)
     if reliable.size < 3 or not np.any(result.deviation > 0):
         return None, None
     dev, lower = result.deviation, result.lower
     i = int(reliable[np.argmin(dev[reliable])])
-    # At an end of the reliable part the minimum is a floor only if the curve is flat there:
-    # the neighbour's lower confidence limit reaches down to it.
-    if i == reliable[-1] and lower[reliable[-2]] > dev[i]:
+    # At an end of the reliable part the minimum is a floor only if the curve is flat there
+    # (the neighbour's lower confidence limit reaches down to it), or if the points past it,
+    # less reliable as they are, rise beyond their own intervals.
+    rises = bool(np.any(lower[i + 1 :] > dev[i]))
+    if i == reliable[-1] and lower[reliable[-2]] > dev[i] and not rises:
         return None, None  # still falling at its reliable end
     if i == reliable[0] and lower[reliable[1]] > dev[i]:
         return None, None  # already rising from its start

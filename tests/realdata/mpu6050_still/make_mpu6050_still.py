@@ -24,8 +24,8 @@ import scipy.signal
 
 HERE = Path(__file__).resolve().parent
 FS = 100.0
-GYRO_LSB = np.pi / 180.0 / 131.0          # +-250 deg/s range (MPU6050::initialize default)
-ACCEL_LSB = 9.80665 / 16384.0              # +-2 g range (MPU6050::initialize default)
+GYRO_LSB = np.pi / 180.0 / 131.0  # +-250 deg/s range (MPU6050::initialize default)
+ACCEL_LSB = 9.80665 / 16384.0  # +-2 g range (MPU6050::initialize default)
 CHANNELS = ["gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"]
 
 
@@ -60,19 +60,24 @@ def line_read(taus: np.ndarray, adev: np.ndarray) -> dict:
             j = i
             while j + 1 < len(ok) and ok[j + 1]:
                 j += 1
-            span = (i, j + 1)               # tau indices i .. j+1
+            span = (i, j + 1)  # tau indices i .. j+1
             if best is None or (span[1] - span[0]) > (best[1] - best[0]):
                 best = span
             i = j + 1
         else:
             i += 1
     if best is None or np.log10(taus[best[1]] / taus[best[0]]) < 0.5:
-        return {"N": None, "tau_range_s": None,
-                "note": "no run of octave taus with slope -0.5 +- 0.05 over half a decade"}
+        return {
+            "N": None,
+            "tau_range_s": None,
+            "note": "no run of octave taus with slope -0.5 +- 0.05 over half a decade",
+        }
     sel = slice(best[0], best[1] + 1)
-    return {"N": float(np.mean(adev[sel] * np.sqrt(taus[sel]))),
-            "tau_range_s": [float(taus[best[0]]), float(taus[best[1]])],
-            "slopes": [round(float(s), 4) for s in slope[best[0]:best[1]]]}
+    return {
+        "N": float(np.mean(adev[sel] * np.sqrt(taus[sel]))),
+        "tau_range_s": [float(taus[best[0]]), float(taus[best[1]])],
+        "slopes": [round(float(s), 4) for s in slope[best[0] : best[1]]],
+    }
 
 
 def psd_white(x: np.ndarray, band: tuple[float, float]) -> dict:
@@ -83,35 +88,51 @@ def psd_white(x: np.ndarray, band: tuple[float, float]) -> dict:
     mid = np.sqrt(band[0] * band[1])
     lo = s1[sel & (f < mid)].mean()
     hi = s1[sel & (f >= mid)].mean()
-    return {"N_psd": float(np.sqrt(level / 2.0)), "band_hz": list(band),
-            "S1_median": level, "upper_over_lower_half": float(hi / lo),
-            "welch": "scipy.signal.welch, nperseg 4096, Hann, one-sided S1; N = sqrt(median S1 / 2)"}
+    return {
+        "N_psd": float(np.sqrt(level / 2.0)),
+        "band_hz": list(band),
+        "S1_median": level,
+        "upper_over_lower_half": float(hi / lo),
+        "welch": "scipy.signal.welch, nperseg 4096, Hann, one-sided S1; N = sqrt(median S1 / 2)",
+    }
 
 
 def references(df: pd.DataFrame) -> dict:
     n = len(df)
     duration = n / FS
-    out = {"generator": "tests/realdata/mpu6050_still/make_mpu6050_still.py (no imuchar import)",
-           "versions": {"allantools": allantools.__version__, "numpy": np.__version__,
-                        "scipy": scipy.__version__},
-           "file": "mpu6050_still.parquet", "fs_hz": FS, "samples": n, "duration_s": duration,
-           "units": {"gyro": "rad/s; N in rad/sqrt(s)", "accel": "m/s^2; N in m/s/sqrt(s)"},
-           "lsb": {"gyro_rad_s": GYRO_LSB, "accel_m_s2": ACCEL_LSB},
-           "estimator": "allantools.oadev(rate=100, data_type='freq', taus='octave')",
-           "channels": {}}
+    out = {
+        "generator": "tests/realdata/mpu6050_still/make_mpu6050_still.py (no imuchar import)",
+        "versions": {
+            "allantools": allantools.__version__,
+            "numpy": np.__version__,
+            "scipy": scipy.__version__,
+        },
+        "file": "mpu6050_still.parquet",
+        "fs_hz": FS,
+        "samples": n,
+        "duration_s": duration,
+        "units": {"gyro": "rad/s; N in rad/sqrt(s)", "accel": "m/s^2; N in m/s/sqrt(s)"},
+        "lsb": {"gyro_rad_s": GYRO_LSB, "accel_m_s2": ACCEL_LSB},
+        "estimator": "allantools.oadev(rate=100, data_type='freq', taus='octave')",
+        "channels": {},
+    }
     for ch in CHANNELS:
         x = df[ch].to_numpy()
-        taus, adev, aerr, nclust = allantools.oadev(x, rate=FS, data_type="freq", taus="octave")
+        taus, adev, _aerr, nclust = allantools.oadev(x, rate=FS, data_type="freq", taus="octave")
         taus, adev = np.asarray(taus), np.asarray(adev)
         k = int(np.argmin(adev))
         lim = taus <= duration / 10
         k10 = int(np.argmin(np.where(lim, adev, np.inf)))
         out["channels"][ch] = {
-            "mean": float(x.mean()), "std": float(x.std()),
+            "mean": float(x.mean()),
+            "std": float(x.std()),
             "oadev": {"tau_s": taus.tolist(), "adev": adev.tolist(), "n": list(map(int, nclust))},
             "line_read": line_read(taus, adev),
-            "floor": {"adev": float(adev[k]), "tau_s": float(taus[k]),
-                      "is_last_tau": bool(k == len(taus) - 1)},
+            "floor": {
+                "adev": float(adev[k]),
+                "tau_s": float(taus[k]),
+                "is_last_tau": bool(k == len(taus) - 1),
+            },
             "floor_tau_le_duration_over_10": {"adev": float(adev[k10]), "tau_s": float(taus[k10])},
             "psd": psd_white(x, (1.0, 25.0)),
         }
@@ -128,9 +149,20 @@ def main() -> None:
     ref = references(df)
     (HERE / "reference.json").write_text(json.dumps(ref, indent=1) + "\n")
     for ch, r in ref["channels"].items():
-        print(ch, "N_line", r["line_read"]["N"], r["line_read"]["tau_range_s"],
-              "N_psd", round(r["psd"]["N_psd"], 8), "flat", round(r["psd"]["upper_over_lower_half"], 3),
-              "floor", r["floor"], "floor<=T/10", r["floor_tau_le_duration_over_10"])
+        print(
+            ch,
+            "N_line",
+            r["line_read"]["N"],
+            r["line_read"]["tau_range_s"],
+            "N_psd",
+            round(r["psd"]["N_psd"], 8),
+            "flat",
+            round(r["psd"]["upper_over_lower_half"], 3),
+            "floor",
+            r["floor"],
+            "floor<=T/10",
+            r["floor_tau_le_duration_over_10"],
+        )
 
 
 if __name__ == "__main__":
