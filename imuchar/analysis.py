@@ -23,9 +23,10 @@ from imuchar.checks import (
     spike_warning,
     unit_warnings,
 )
-from imuchar.departures import Departures, Tone, find_departures, find_warmup
+from imuchar.departures import Departures, find_departures, find_warmup
 from imuchar.errors import InputError
 from imuchar.fit import FITTABLE, Method, NoiseFit, fit_noise
+from imuchar.fit.tones import Tone
 from imuchar.motion import Stillness, find_motion, still_pieces, window
 from imuchar.records import SENSORS, ImuLog, Sensor, SensorSeries
 
@@ -178,9 +179,8 @@ def analyse_channel(
         corner = departures.band_limit_hz
     fit = fit_noise(fitted_curve, method=method, fit_taus=fit_taus, tones=tones,
                     max_band_tau_s=20.0 / corner)  # fmt: skip
-    if departures is not None:
-        first = y[: edges[1]]  # the warm-up is at the start of the record
-        departures = replace(departures, warmup=find_warmup(first, rate, _yardstick(fit)))
+    if departures is not None and a != 0:  # the warm-up is at the start of the record
+        departures = replace(departures, warmup=find_warmup(y[: edges[1]], rate))
     return ChannelAnalysis(
         name, series.sensor, series.unit, mean, curve, fit, spikes,
         outliers == "remove" and spikes.index.size > 0, clipped, departures,
@@ -198,22 +198,6 @@ def _significant(tones: tuple[Tone, ...], curve: AllanDeviation) -> tuple[Tone, 
         return ()
     v = np.maximum(curve.variance, np.finfo(float).tiny)
     return tuple(t for t in tones if float(np.max(t.allan_variance(curve.tau_s) / v)) >= TONE_SHARE)
-
-
-def _yardstick(fit: NoiseFit) -> Callable[[float], float | None]:
-    """``tau -> deviation`` of the fitted model (the larger of it and the curve, log-log
-    interpolated, where the model misses), None outside the curve."""
-    curve = fit.curve
-
-    def at(tau_s: float) -> float | None:
-        if curve.tau_s.size < 2 or not curve.tau_s[0] <= tau_s <= curve.tau_s[-1]:
-            return None
-        logs = np.log(np.maximum(curve.deviation, 1e-300))
-        measured = float(np.exp(np.interp(math.log(tau_s), np.log(curve.tau_s), logs)))
-        model = float(fit.model([tau_s])[0])
-        return max(model, measured) if fit.misfit or model == 0 else model
-
-    return at
 
 
 def _still_samples(
@@ -337,13 +321,16 @@ def analyse_log(
         raise InputError(f"unknown motion handling {motion!r}; use detect or ignore")
     stillness = find_motion(log) if motion == "detect" else None
     pieces: dict[str, list[tuple[int, int]] | None] = {}
+    chosen = stillness
+    if stillness is not None and stillness.moved and gaps == "longest":
+        # the longest stretch without a move or a gap of any sensor, by time: the same for
+        # every sensor and for the warning
+        longest = max(_cut_at_gaps(stillness.still_s, log), key=lambda p: p[1] - p[0])
+        chosen = replace(stillness, still_s=(longest,))
     for series in log.sensors:
         pieces[series.sensor] = None
-        if stillness is not None and stillness.moved:
-            found = still_pieces(series, stillness)
-            if gaps == "longest" and found:
-                found = [max(found, key=lambda p: p[1] - p[0])]
-            pieces[series.sensor] = found or None
+        if chosen is not None and chosen.moved:
+            pieces[series.sensor] = still_pieces(series, chosen) or None
 
     def one(job: _Job) -> ChannelAnalysis:
         return analyse_channel(
@@ -381,11 +368,11 @@ def analyse_log(
                 "--gaps longest uses the longest segment alone"
             )
         elif gaps == "longest":
-            edges = [0, *(g.index for g in s.timing.gaps), s.timing.n_samples]
-            most = max(b - a for a, b in itertools.pairwise(edges))
+            used = next(c.curve.n_samples for c in channels if c.sensor == s.sensor)
             warnings.append(
                 f"{s.sensor}: the curves use the longest of the {n + 1} contiguous segments "
-                f"alone ({most} of {s.timing.n_samples} samples)"
+                f"alone ({used} of {s.timing.n_samples} samples)"
+                + (" within the longest still stretch" if chosen is not stillness else "")
             )
         else:
             warnings.append(
@@ -398,7 +385,7 @@ def analyse_log(
         shown = ", ".join(f"{t:g}" for t in dropped[:8])
         warnings.append(f"taus {shown} s do not fit the record and were dropped")
     if stillness is not None and stillness.moved:
-        warnings.append(motion_warning(stillness, gaps))
+        warnings.append(motion_warning(stillness, gaps, chosen))
     channels = [_psd_bound(ch) for ch in channels]
     warnings += fit_warnings(channels)
     warnings += departure_warnings(channels)
@@ -414,14 +401,39 @@ def analyse_log(
     return LogAnalysis(log, tuple(channels), estimator, method, tuple(warnings), gaps, stillness)
 
 
+def _cut_at_gaps(
+    stretches: tuple[tuple[float, float], ...], log: ImuLog
+) -> list[tuple[float, float]]:
+    """``stretches`` (s from the log's first sample) with every sensor's gaps taken out."""
+    first = min(float(s.time_s[0]) for s in log.sensors)
+    holes = sorted(
+        (g.start_s - first, g.start_s + g.length_s - first)
+        for s in log.sensors
+        for g in s.timing.gaps
+    )
+    out = []
+    for a, b in stretches:
+        start = a
+        for h0, h1 in holes:
+            if h1 <= start or h0 >= b:
+                continue
+            if h0 > start:
+                out.append((start, h0))
+            start = max(start, h1)
+        if b > start:
+            out.append((start, b))
+    return out or list(stretches)
+
+
 def _clock(seconds: float) -> str:
     minutes, sec = divmod(round(seconds), 60)
     hours, minutes = divmod(minutes, 60)
     return f"{hours}:{minutes:02d}:{sec:02d}" if hours else f"{minutes}:{sec:02d}"
 
 
-def motion_warning(stillness: Stillness, gaps: GapPolicy) -> str:
-    """The moves found, and what the analysis does about them."""
+def motion_warning(stillness: Stillness, gaps: GapPolicy, chosen: Stillness | None = None) -> str:
+    """The moves found, and what the analysis does about them (``chosen``: the stretches
+    analysed, if not all the still ones)."""
     shown = []
     for move in stillness.moves[:4]:
         text = f"{_clock(move.start_s)}-{_clock(move.end_s)}"
@@ -434,8 +446,11 @@ def motion_warning(stillness: Stillness, gaps: GapPolicy) -> str:
     more = "" if len(stillness.moves) <= 4 else f" and {len(stillness.moves) - 4} more"
     n = len(stillness.still_s)
     if gaps == "longest":
-        a, b = max(stillness.still_s, key=lambda p: p[1] - p[0])
-        what = f"the curves use the longest still stretch alone ({_clock(a)}-{_clock(b)})"
+        a, b = max((chosen or stillness).still_s, key=lambda p: p[1] - p[0])
+        what = (
+            f"the curves use the longest stretch without a move or a gap alone "
+            f"({_clock(a)}-{_clock(b)})"
+        )
     else:
         what = (
             f"the curves pool the {n} still stretches between them "
@@ -493,8 +508,8 @@ def departure_warnings(channels: list[ChannelAnalysis]) -> list[str]:
             if dep.lsb > scatter:
                 out.append(
                     f"{ch.name}: the samples sit on a step of {dep.lsb:.3g} {ch.unit}, larger "
-                    f"than their scatter ({scatter:.3g}): the shortest taus show the output's "
-                    "quantization, not the sensor's noise"
+                    f"than their scatter ({scatter:.3g}): the rounding adds about step^2/12 to "
+                    "each sample's variance, so the Allan N and the spectrum's include it"
                 )
         if dep.warmup is not None:
             w = dep.warmup

@@ -22,6 +22,7 @@ import numpy.typing as npt
 
 from imuchar.allan.chi2 import chi2_quantile
 from imuchar.arrays import median, output_step
+from imuchar.fit.tones import Tone
 from imuchar.psd import HANN_ENBW_BINS, find_plateau, welch, welch_edf
 
 FloatArray = npt.NDArray[np.float64]
@@ -36,32 +37,12 @@ LINE_FALSE_ALARM = 1e-4 / SEGMENT
 LINE_BASELINE_BINS = 8
 #: The band limit is where the spectrum falls to half its white-noise plateau (-3 dB).
 HALF_POWER = 0.5
-#: A warm-up counts when its exponential's amplitude passes this many times the change a
-#: stationary process of the channel's Allan deviation makes over its time constant.
-WARMUP_SIGMAS = 6.0
-
-
-@dataclass(frozen=True)
-class Tone:
-    """A narrow spectral line.
-
-    Attributes
-    ----------
-    frequency_hz : float
-    amplitude : float
-        Peak amplitude of the sinusoid it stands for, SI (rad/s, m/s^2): ``sqrt(2 P)`` for
-        the line's power ``P`` above the spectrum around it.
-    """
-
-    frequency_hz: float
-    amplitude: float
-
-    def allan_variance(self, tau_s: FloatArray) -> FloatArray:
-        """The Allan variance of ``amplitude sin(2 pi f t)``: A^2 sin^4(pi f tau)/(pi f tau)^2
-        (IEEE Std 952-1997, annex C.2; a sinusoid's Allan variance)."""
-        x = np.pi * self.frequency_hz * np.asarray(tau_s, dtype=np.float64)
-        out: FloatArray = self.amplitude**2 * np.sin(x) ** 4 / x**2
-        return out
+#: A warm-up counts when its exponential's amplitude passes this many times the rms change
+#: of the settled record over the span the exponential settles in.  Measured on 216 plain
+#: channels (consumer MEMS noise with flicker and rate random walk; 30-90 min at 60-200 Hz):
+#: the ratio had median 1.4, 99th percentile 5.6, largest 6.4; a 0.001 rad/s warm-up of 5 min
+#: on the same gyro gives 5-19 (9-10 typically), 0.002 rad/s 10-32.
+WARMUP_SIGMAS = 8.0
 
 
 @dataclass(frozen=True)
@@ -202,36 +183,50 @@ def _band_limit(frequency: FloatArray, psd: FloatArray, plateau_level: float,
     return None
 
 
-def find_warmup(y: FloatArray, rate_hz: float, adev_at: object) -> Warmup | None:
-    """An exponential settling at the start, if it stands out of the channel's wander.
+#: Records shorter than this are not searched for a warm-up (its settling takes minutes).
+WARMUP_MIN_RECORD_S = 600.0
 
-    The means of 100 windows over the first half of the record are fitted with ``c + a
-    exp(-t / tau)`` for tau on a grid up to an eighth of that half (so that it settles,
-    within 2 %, inside it; a and c by linear least squares).  The best tau counts when
-    ``|a|`` passes :data:`WARMUP_SIGMAS` times ``sqrt(3)`` times the Allan deviation at
-    ``4 tau``: the rms change of a random walk of that Allan deviation over the span in
-    which the exponential settles (``K^2 T`` against ``K^2 T / 3``), the largest of the
-    stationary processes' (white noise and flicker change less).
+
+def find_warmup(y: FloatArray, rate_hz: float) -> Warmup | None:
+    """An exponential settling at the start, if it stands out of the channel's own wander.
+
+    The means of 200 windows of the record are taken.  Those of the first half are fitted
+    with ``c + a exp(-t / tau)`` for tau on a grid up to a twelfth of that half (so that it
+    settles, to 2 %, within a third of it; a and c by linear least squares).  The best tau
+    counts when
+    ``|a|`` passes :data:`WARMUP_SIGMAS` times the rms change of the window means over
+    ``4 tau`` in the second half: what the channel wanders by, settled, over the span the
+    exponential takes to settle.  The yardstick comes from the data after the warm-up, not
+    from a model fitted to a curve the warm-up itself has raised.
     """
-    half = y.size // 2
-    windows = 100
-    w = half // windows
-    if w < 2:
+    duration = y.size / rate_hz
+    windows = 200
+    w = y.size // windows
+    if duration < WARMUP_MIN_RECORD_S or w < 2:
         return None
-    means = y[: windows * w].reshape(windows, w).mean(axis=1)
-    t = (np.arange(windows) + 0.5) * w / rate_hz
+    means = np.add.reduceat(y[: windows * w], np.arange(0, windows * w, w)) / w
+    step_s = w / rate_hz
+    half = windows // 2
+    first, second = means[:half], means[half:]
+    t = (np.arange(half) + 0.5) * step_s
     best: tuple[float, float, float] | None = None  # (residual, a, tau)
-    for tau in np.geomspace(t[1], t[-1] / 8.0, 20):
-        basis = np.column_stack([np.ones(windows), np.exp(-t / tau)])
-        coef, *_ = np.linalg.lstsq(basis, means, rcond=None)
-        residual = float(np.sum((basis @ coef - means) ** 2))
+    # 4 tau at most a third of the second half, so that the yardstick holds three
+    # independent changes at least.
+    for tau in np.geomspace(t[1], t[-1] / 12.0, 20):
+        basis = np.column_stack([np.ones(half), np.exp(-t / tau)])
+        coef, *_ = np.linalg.lstsq(basis, first, rcond=None)
+        residual = float(np.sum((basis @ coef - first) ** 2))
         if best is None or residual < best[0]:
             best = (residual, float(coef[1]), float(tau))
     if best is None:
         return None
     _, amplitude, tau = best
-    deviation = adev_at(4.0 * tau)  # type: ignore[operator]
-    if deviation is None or not abs(amplitude) > WARMUP_SIGMAS * math.sqrt(3.0) * deviation:
+    lag = max(1, round(4.0 * tau / step_s))
+    if lag > second.size - 10:
+        return None
+    change = second[lag:] - second[:-lag]
+    wander = math.sqrt(float(np.mean(change**2)))
+    if not abs(amplitude) > WARMUP_SIGMAS * wander:
         return None
     return Warmup(amplitude, tau)
 
@@ -244,13 +239,9 @@ def find_departures(y: FloatArray, rate_hz: float, adev_at: object | None = None
     y : ndarray, shape (n,)
         Samples of one stretch without gaps or moves, SI.
     rate_hz : float
-    adev_at : callable, optional
-        ``tau_s -> Allan deviation`` of the channel (or None where unknown), for the
-        warm-up's yardstick; without it no warm-up is looked for.  The fitted model is the
-        better yardstick: the curve's own long-tau points scatter by tens of per cent.
     """
     lsb = output_step(y)
-    warmup = find_warmup(y, rate_hz, adev_at) if adev_at is not None else None
+    warmup = find_warmup(y, rate_hz)
     part = y[:SPECTRUM_SAMPLES]
     length = min(SEGMENT, 1 << int(math.log2(max(part.size // 8, 16))))
     if part.size < 4 * length or length < 256:

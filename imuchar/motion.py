@@ -25,13 +25,22 @@ FloatArray = npt.NDArray[np.float64]
 
 #: The means compared are over windows of this length, s.
 WINDOW_S = 1.0
-#: A window is compared with the median of this many windows on each side.
-NEIGHBOURS = 30
+#: A window is compared with the median of this many windows on each of its sides: longer
+#: than a slow move (a minute or two), so that each side's median is a still level.
+NEIGHBOURS = 120
 #: A window (or a step between two) is a move beyond this many robust sigmas of the windows'
 #: residuals (Gaussian noise passes it with a probability of 1e-23 a window).
 MOVE_SIGMAS = 10.0
+#: A move is followed out, from its windows past MOVE_SIGMAS, through the windows next to
+#: it past this many (3: Gaussian noise passes it in 0.3 % of windows).
+FADE_SIGMAS = 3.0
 #: Windows kept off each side of a move, for the settling after it.
-PADDING = 1
+PADDING = 2
+#: Windows a block of the running median holds.
+COARSE = 10
+#: A slow change of the accelerometer is a turn when the still levels on its two sides point
+#: more than this apart, degrees.
+MIN_TURN_DEG = 0.5
 
 
 @dataclass(frozen=True)
@@ -94,15 +103,6 @@ def _windows(series: SensorSeries, window_s: float) -> tuple[FloatArray, FloatAr
     return data.reshape(n, w, data.shape[1]), starts
 
 
-def _running_median(values: FloatArray, half: int) -> FloatArray:
-    """The median of each row and its ``half`` neighbours on each side, for the rows that have
-    them (``half`` rows fewer at each end): a window's own median is unbiased on a trend only
-    when it is centred."""
-    view = np.lib.stride_tricks.sliding_window_view(values, 2 * half + 1, axis=0)
-    out: FloatArray = np.partition(view, half, axis=-1)[..., half]
-    return out
-
-
 def _robust_scale(values: FloatArray) -> FloatArray:
     """1.4826 times the median absolute value of each column (mean absolute value if 0)."""
     out = np.empty(values.shape[1])
@@ -113,24 +113,89 @@ def _robust_scale(values: FloatArray) -> FloatArray:
     return out
 
 
-def _moving(means: FloatArray) -> tuple[npt.NDArray[np.bool_], FloatArray]:
-    """Windows whose mean departs from its neighbours', or that a step separates; and each
-    window's largest departure (in the unit of the samples)."""
-    half = min(NEIGHBOURS, (means.shape[0] - 1) // 2)
-    residual = np.zeros_like(means)
-    residual[half : means.shape[0] - half] = means[half : -half or None] - _running_median(
-        means, half
-    )  # the ends, without centred neighbours, are left to the steps below
-    scale = _robust_scale(residual[half : means.shape[0] - half])
+def _grow(core: npt.NDArray[np.bool_], soft: npt.NDArray[np.bool_]) -> npt.NDArray[np.bool_]:
+    """The runs of ``soft`` windows that hold a ``core`` window (hysteresis: a move is found
+    by its clear middle and followed out to where it fades into the noise)."""
+    soft = soft | core
+    edges = np.flatnonzero(np.diff(np.concatenate(([0], soft.astype(np.int8), [0]))))
+    out = np.zeros_like(core)
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        if core[a:b].any():
+            out[a:b] = True
+    return out
+
+
+def _side_medians(coarse: FloatArray, half: int) -> tuple[FloatArray, FloatArray]:
+    """Per block, the median of the ``half`` blocks before it and of the ``half`` after it
+    (NaN where a side is short)."""
+    blocks = coarse.shape[0]
+    before = np.full_like(coarse, np.nan)
+    after = np.full_like(coarse, np.nan)
+    if blocks > half:
+        view = np.lib.stride_tricks.sliding_window_view(coarse, half, axis=0)
+        k = half // 2
+        med = np.partition(view, [k, (half - 1) // 2], axis=-1)
+        level = 0.5 * (med[..., k] + med[..., (half - 1) // 2])  # rows: blocks j..j+half-1
+        before[half:] = level[: blocks - half]
+        after[: blocks - half] = level[1:]
+    return before, after
+
+
+def _moving(means: FloatArray, gravity: bool = False) -> tuple[npt.NDArray[np.bool_], FloatArray]:
+    """Windows whose mean departs from the still level on both its sides, or that a step
+    separates; and each window's largest departure (in the unit of the samples).
+
+    The level of a side is the median of the NEIGHBOURS windows there, taken on blocks of
+    COARSE windows (their means): a window next to a move (or a step) equals the level on
+    its own side and is not called moving, a window in a slow move differs from both, and a
+    slow drift moves both levels with it.  A window that differs from both sides counts only
+    where the two sides agree with each other better than with it (a bump: a gyro reads its
+    bias before and after a turn), or, on an accelerometer (``gravity``), where the sides'
+    vectors point more than :data:`MIN_TURN_DEG` apart (the turn moved gravity): a warm-up
+    or a temperature drift does neither.  (A median of 241 windows for each of 3,600 an hour
+    costs 20 ms; of blocks, under 1 ms.)
+    """
+    n = means.shape[0]
+    blocks = n // COARSE
+    coarse = np.add.reduceat(means[: blocks * COARSE], np.arange(0, blocks * COARSE, COARSE),
+                             axis=0) / COARSE  # fmt: skip
+    half = max(2, min(NEIGHBOURS // COARSE, blocks // 3))
+    before, after = _side_medians(coarse, half)
+    block = np.minimum(np.arange(n) // COARSE, max(blocks - 1, 0))
+    if blocks == 0:
+        return np.zeros(n, dtype=bool), np.zeros(n)
+    r_before = means - before[block]
+    r_after = means - after[block]
+    # Only where both sides have a level: at the ends a warm-up or a drift would look like a
+    # move against one side; moves there are left to the steps below.
+    both = np.minimum(np.abs(r_before), np.abs(r_after))
+    known: npt.NDArray[np.bool_] = np.asarray(np.isfinite(both).all(axis=1))
+    both = np.where(np.isfinite(both), both, 0.0)
+    if not known.any():
+        known = np.ones(n, dtype=bool)
+    scale = _robust_scale(r_before[known] if np.isfinite(r_before[known]).all() else both[known])
     scale = np.where(scale > 0, scale, np.inf)
-    moving = np.any(np.abs(residual) > MOVE_SIGMAS * scale, axis=1)
+    far = both / scale
+    sides = before[block] - after[block]
+    bump = np.abs(np.where(np.isfinite(sides), sides, np.inf)) < 0.5 * both
+    counts = bump.copy()
+    if gravity and means.shape[1] == 3:
+        b, a = before[block], after[block]
+        cos = np.sum(b * a, axis=1) / np.maximum(
+            np.linalg.norm(b, axis=1) * np.linalg.norm(a, axis=1), 1e-300
+        )
+        turned = np.degrees(np.arccos(np.clip(np.where(np.isfinite(cos), cos, 1.0), -1, 1)))
+        counts |= (turned > MIN_TURN_DEG)[:, None]
+    far = np.where(counts, far, 0.0)
+    moving = _grow(np.any(far > MOVE_SIGMAS, axis=1), np.any(far > FADE_SIGMAS, axis=1))
     step = np.diff(means, axis=0)
     step_scale = _robust_scale(step)
     step_scale = np.where(step_scale > 0, step_scale, np.inf)
-    jumps = np.any(np.abs(step) > MOVE_SIGMAS * step_scale, axis=1)
+    jump = np.abs(step) / step_scale
+    jumps = _grow(np.any(jump > MOVE_SIGMAS, axis=1), np.any(jump > FADE_SIGMAS, axis=1))
     moving[:-1] |= jumps
     moving[1:] |= jumps
-    size: FloatArray = np.linalg.norm(residual, axis=1)
+    size: FloatArray = np.linalg.norm(both, axis=1)
     return moving, size
 
 
@@ -172,11 +237,12 @@ def find_motion(log: ImuLog, *, window_s: float = WINDOW_S) -> Stillness:
         # np.add.reduceat: 2 ms for an hour at 200 Hz, where windows.mean(axis=1) takes 10
         starts_at = np.arange(0, windows.shape[0] * windows.shape[1], windows.shape[1])
         means = np.add.reduceat(s.data[: starts_at.size * windows.shape[1]], starts_at, axis=0)
-        moving, size = _moving(means / windows.shape[1])
+        moving, size = _moving(means / windows.shape[1], gravity=s.sensor == "accel")
         if moving.any():
             # A single-sample spike moves a window's mean but not its median; a move both.
             half = windows.shape[1] // 2
-            moving &= _moving(np.partition(windows, half, axis=1)[:, half])[0]
+            medians = np.partition(windows, half, axis=1)[:, half]
+            moving &= _moving(medians, gravity=s.sensor == "accel")[0]
         width = float(starts[1] - starts[0])
         for i in np.flatnonzero(moving):
             at = float(starts[i])

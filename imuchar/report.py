@@ -82,7 +82,7 @@ def _channel_json(ch: ChannelAnalysis) -> dict[str, Any]:
             if not fit[k].resolved
         },
         "fit_estimator": fit.curve.estimator,
-        "model": _list(fit.model(ch.curve.tau_s)) if fit.goodness is not None else None,
+        "model": _model_json(ch),
         "fit": _fit_json(ch),
         "departures": _departures_json(ch),
     }
@@ -105,6 +105,27 @@ def _departures_json(ch: ChannelAnalysis) -> dict[str, Any] | None:
         if d.warmup is None
         else {"amplitude": d.warmup.amplitude, "tau_s": d.warmup.tau_s},
     }
+
+
+def _in_fit(ch: ChannelAnalysis) -> npt.NDArray[np.bool_]:
+    """Which taus of the channel's curve are in the fit range (none without a fit)."""
+    r, tau = ch.fit.fit_range, ch.curve.tau_s
+    if r is None or ch.fit.goodness is None:
+        return np.zeros(tau.size, dtype=bool)
+    inside: npt.NDArray[np.bool_] = (tau >= r.tau_min_s * (1 - 1e-9)) & (
+        tau <= r.tau_max_s * (1 + 1e-9)
+    )
+    return inside
+
+
+def _model_json(ch: ChannelAnalysis) -> list[float | None] | None:
+    """The fitted model's deviation at each tau of the fit range (null outside it, where the
+    model does not hold: below a band limit it is not the curve's)."""
+    if ch.fit.goodness is None:
+        return None
+    inside = _in_fit(ch)
+    model = ch.fit.model(ch.curve.tau_s)
+    return [_num(float(m)) if ok else None for m, ok in zip(model, inside, strict=True)]
 
 
 def _fit_json(ch: ChannelAnalysis) -> dict[str, Any]:
@@ -188,21 +209,18 @@ def to_json_text(analysis: LogAnalysis) -> str:
 
 def curves_csv(analysis: LogAnalysis) -> str:
     """The curves as long-form CSV: channel, tau_s, adev, lower, upper, edf, n_terms, alpha,
-    the fitted model's deviation (empty without a fit) and whether the tau is in the fit range."""
+    the fitted model's deviation (empty outside the fit range) and whether the tau is in it."""
     lines = ["channel,sensor,unit,tau_s,adev,lower,upper,edf,n_terms,noise_alpha,model,in_fit"]
     for ch in analysis.channels:
         c = ch.curve
-        r = ch.fit.fit_range
-        model = ch.fit.model(c.tau_s) if ch.fit.goodness is not None else None
+        inside = _in_fit(ch)
+        model = ch.fit.model(c.tau_s)
         for i in range(c.tau_s.size):
-            fitted = r is not None and r.tau_min_s * (1 - 1e-9) <= c.tau_s[i] <= r.tau_max_s * (
-                1 + 1e-9
-            )
-            shown = "" if model is None else f"{model[i]:.10g}"
+            shown = f"{model[i]:.10g}" if inside[i] else ""
             lines.append(
                 f"{ch.name},{ch.sensor},{ch.unit},{c.tau_s[i]:.10g},{c.deviation[i]:.10g},"
                 f"{c.lower[i]:.10g},{c.upper[i]:.10g},{c.edf[i]:.6g},{c.n_terms[i]},{c.alpha[i]},"
-                f"{shown},{int(fitted)}"
+                f"{shown},{int(inside[i])}"
             )
     return "\n".join(lines) + "\n"
 

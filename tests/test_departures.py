@@ -15,8 +15,9 @@ import pytest
 from imuchar.allan.deviation import allan_deviation
 from imuchar.analysis import ChannelAnalysis, analyse_log, departure_warnings
 from imuchar.arrays import output_step
-from imuchar.departures import Tone, find_departures
+from imuchar.departures import find_departures
 from imuchar.fit import fit_noise
+from imuchar.fit.tones import Tone
 from imuchar.report import kalibr_yaml
 from imuchar.simulate import CONSUMER_ACCEL, CONSUMER_GYRO, NoiseModel, simulate
 from imuchar.simulate.departures import Departures, LowPass, Warmup
@@ -90,7 +91,7 @@ def test_the_output_step_is_read_off_the_samples() -> None:
 
 
 def _warm(amplitude: float) -> ChannelAnalysis:
-    d = Departures(warmup=Warmup(amplitude, 300.0))
+    d = Departures(warmup=Warmup(amplitude, 120.0))
     log = simulate(RATE, 3600.0, gyro=GYRO, accel=None, seed=4, gyro_departures=d)
     return analyse_log(log).channels[0]
 
@@ -99,7 +100,7 @@ def test_a_warm_up_is_found_and_a_small_one_is_not() -> None:
     ch = _warm(0.003)
     assert ch.departures is not None and ch.departures.warmup is not None
     assert ch.departures.warmup.amplitude == pytest.approx(0.003, rel=0.15)
-    assert ch.departures.warmup.tau_s == pytest.approx(300.0, rel=0.3)
+    assert ch.departures.warmup.tau_s == pytest.approx(120.0, rel=0.3)
     small = _warm(1e-5).departures
     assert small is not None and small.warmup is None
 

@@ -26,7 +26,7 @@ def test_moves_are_found_where_they_were_made_and_nowhere_else() -> None:
     assert len(st.moves) == 2
     for found, made in zip(st.moves, TURNS, strict=True):
         assert found.start_s <= made.start_s and made.start_s + made.duration_s <= found.end_s
-        assert found.end_s - found.start_s < made.duration_s + 6.0
+        assert found.end_s - found.start_s < made.duration_s + 2 * 4.0  # padding and a window
         # The peak departure of a window's mean from its neighbours': the turn's mean rate
         # over a 1 s window is at least its angle over its duration, less the window's edges.
         angle = max(abs(a) for a in made.rotation_rad)
@@ -80,7 +80,7 @@ def test_the_cli_reports_the_moves_and_writes_them_to_the_json(tmp_path: Path) -
     out = tmp_path / "r.json"
     result = CliRunner().invoke(cli, ["allan", str(path), "--json", str(out)])
     assert result.exit_code == 0, result.output
-    assert "the IMU was not still: 1 move at 4:58-5:04" in result.output
+    assert "the IMU was not still: 1 move at 4:57-5:05" in result.output
     doc = json.loads(out.read_text())
     assert doc["motion"]["moved"] and len(doc["motion"]["moves"]) == 1
     assert doc["motion"]["moves"][0]["tilt_deg"] == pytest.approx(90.0, abs=1.0)
@@ -88,3 +88,42 @@ def test_the_cli_reports_the_moves_and_writes_them_to_the_json(tmp_path: Path) -
     assert result.exit_code == 0 and "not still" not in result.output
     result = CliRunner().invoke(cli, ["allan", str(path), "--window", "a:"])
     assert result.exit_code == 2 and "--window" in result.output
+
+
+def test_slow_and_long_moves_are_followed_to_their_ends() -> None:
+    # A 5 deg turn over a minute, and a 90 deg one over two: the moves found hold the whole
+    # turn, and what is left is still enough for the fit (no misfit).
+    for duration, angle in ((60.0, 5.0), (120.0, 90.0)):
+        turn = Move(900.0, duration, (math.radians(angle), 0.0, 0.0))
+        log = simulate(100.0, 1800.0, gyro=CONSUMER_GYRO, accel=CONSUMER_ACCEL, seed=15,
+                       moves=[turn])  # fmt: skip
+        analysis = analyse_log(log)
+        st = analysis.stillness
+        assert st is not None and len(st.moves) == 1
+        found = st.moves[0]
+        assert found.start_s <= 900.0 + 0.1 * duration
+        assert found.end_s >= 900.0 + 0.9 * duration
+        assert not any(ch.fit.misfit for ch in analysis.channels), duration
+
+
+def test_gaps_longest_with_moves_uses_one_stretch_and_says_which(tmp_path: Path) -> None:
+    import pandas as pd
+
+    from imuchar.io import read_log
+
+    log = simulate(200.0, 1800.0, gyro=CONSUMER_GYRO, accel=CONSUMER_ACCEL, seed=2,
+                   moves=[Move(600.0, 2.0, (math.pi / 2, 0.0, 0.0)),
+                          Move(1200.0, 2.0, (0.0, math.pi / 2, 0.0))])  # fmt: skip
+    path = tmp_path / "whole.parquet"
+    write_log(log, str(path))
+    table = pd.read_parquet(path)
+    cut = ((table["t"] > 300) & (table["t"] < 320)) | ((table["t"] > 1500) & (table["t"] < 1510))
+    gapped = tmp_path / "gapped.parquet"
+    table[~cut].to_parquet(gapped)
+    analysis = analyse_log(read_log(gapped), gaps="longest")
+    # The stretches without a move or a gap: 0-300, 320-597, 605-1197, 1205-1500, 1510-1800;
+    # the longest is 605-1197 s, 592 s of samples at 200 Hz.
+    for ch in analysis.channels:
+        assert ch.curve.n_samples == pytest.approx(592 * 200, rel=0.01), ch.name
+    (line,) = [w for w in analysis.warnings if "not still" in w]
+    assert "the longest stretch without a move or a gap alone (10:05-19:57)" in line

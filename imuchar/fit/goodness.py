@@ -91,15 +91,15 @@ class Goodness:
         ``chi2 / dof``.
     worst_ratio : float
         The largest of model/curve and curve/model between 1 s and a twentieth of the
-        record (or over the whole range if that is empty).
+        record (1 if no tau of the fit range is there).
     misfit : bool
         Whether the model misses the curve beyond chance (chi-squared beyond its
         :data:`MISFIT_LEVEL` quantile, or ``worst_ratio`` beyond :data:`RATIO_LIMIT`).
     off_tau_s : tuple of float or None
         The span of taus whose points are off the model (|z| > :data:`OFF_SIGMAS`), s.
     sigma_inflation : float
-        The factor applied to the terms' sigmas: ``sqrt(reduced / NULL_FACTOR)`` of the fit's
-        own weights for a misfit, else 1.
+        The factor applied to the terms' sigmas: for a misfit the larger of
+        ``sqrt(reduced / NULL_FACTOR)`` of the fit's own weights and ``worst_ratio``, else 1.
     """
 
     tau_s: FloatArray
@@ -202,12 +202,13 @@ def assess(
     tiny = np.finfo(float).tiny
     ratio = np.sqrt(np.maximum(curve_model, tiny) / np.maximum(cv, tiny))
     span = (curve.tau_s >= 1.0) & (curve.tau_s <= curve.duration_s / 20.0)
-    if not span.any():
-        span = np.ones_like(ratio, dtype=bool)
-    worst = float(np.max(np.maximum(ratio[span], 1.0 / ratio[span])))
+    # Without reliable taus there (a record of seconds), the ratio says nothing beyond chance.
+    worst = float(np.max(np.maximum(ratio[span], 1.0 / ratio[span]))) if span.any() else 1.0
     limit = float(chi2_quantile(MISFIT_LEVEL, float(dof))[()]) * NULL_FACTOR
     misfit = chi2 > limit or worst > RATIO_LIMIT
     off = np.flatnonzero(np.abs(z) > OFF_SIGMAS)
     off_tau = (float(result.tau_s[off[0]]), float(result.tau_s[off[-1]])) if off.size else None
-    inflation = math.sqrt(max(1.0, reduced_own / NULL_FACTOR)) if misfit else 1.0
+    # A misfit's terms are uncertain by at least the scatter the model leaves (the square root
+    # of the reduced chi-squared) and by the factor it misses the curve by.
+    inflation = max(math.sqrt(max(1.0, reduced_own / NULL_FACTOR)), worst) if misfit else 1.0
     return Goodness(result.tau_s, z, chi2, dof, chi2 / dof, worst, bool(misfit), off_tau, inflation)

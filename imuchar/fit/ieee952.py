@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -25,9 +25,7 @@ from imuchar.allan.deviation import AllanDeviation
 from imuchar.errors import InputError
 from imuchar.fit.goodness import FitRange, Goodness, assess, below_extrapolation, subset
 from imuchar.fit.nnls import nnls
-
-if TYPE_CHECKING:
-    from imuchar.departures import Tone
+from imuchar.fit.tones import Tone
 
 Method = Literal["lsq", "slopes"]
 METHODS: tuple[Method, ...] = ("lsq", "slopes")
@@ -249,25 +247,22 @@ def fit_noise(
     if unusable is not None:
         terms = {k: NoiseTerm(k, None, reason=unusable) for k in TERM_NAMES}
         return NoiseFit(method, terms, floor, floor_tau, result)
-    original = result
-    if tones:
-        result = _without_tones(result, tuple(tones))
+    tones = tuple(tones)
     span = _user_span(result, fit_taus)
-    if method == "slopes":
-        chosen = result if span is None else subset(result, span)
-        fit_range = FitRange(float(chosen.tau_s[0]), float(chosen.tau_s[-1]),
-                             "auto" if span is None else "user")  # fmt: skip
-        terms = _slopes(chosen)
-        return NoiseFit(method, terms, floor, floor_tau, original, fit_range, None,
-                        tuple(tones))  # fmt: skip
-    thin = _thinned(result if span is None else subset(result, span))
+    chosen = result if span is None else subset(result, span)
+    thin = _thinned(chosen)
+    if thin.tau_s.size < 2:
+        raise InputError(
+            f"the fit range {chosen.tau_s[0]:g}-{chosen.tau_s[-1]:g} s holds one tau an octave "
+            "from the others; give a range of at least an octave"
+        )
+    nuisance = _Nuisance(tones)
     if span is None:
-        start, terms, sd, d2 = _band_limited_start(
-            thin, min_share, min_significance, max_band_tau_s
+        start, fitted_terms = _band_limited_start(
+            thin, min_share, min_significance, max_band_tau_s, nuisance
         )
     else:
-        start, d2 = 0, 0.0
-        terms, sd, _ = _lsq(thin, min_share, min_significance)
+        start, fitted_terms = 0, _lsq(thin, min_share, min_significance, nuisance)
     fitted = subset(thin, np.arange(start, thin.tau_s.size))
     band = float(fitted.tau_s[0]) if start > 0 else None
     fit_range = FitRange(float(fitted.tau_s[0]), float(fitted.tau_s[-1]),
@@ -276,22 +271,34 @@ def fit_noise(
         result.tau_s <= fit_range.tau_max_s * (1 + 1e-9)
     )
     dense = subset(result, np.flatnonzero(in_range))
-    consistent = _consistent_b(terms, floor, floor_tau, result)
-    dropped_b = consistent["B"].value is None and terms["B"].value is not None
-    terms = consistent
+    if method == "slopes":
+        terms = _slopes(subset(chosen, np.flatnonzero(chosen.tau_s >= fit_range.tau_min_s
+                                                      * (1 - 1e-9))))  # fmt: skip
+        return NoiseFit(method, terms, floor, floor_tau, result, fit_range)
+    fit = fitted_terms
+    reason_b = _inconsistent_b(fit.terms, floor, floor_tau, result)
+    if reason_b is not None:  # refit without it: the others take what it held
+        nuisance_b = replace(nuisance, deficit=fit.deficit > 0 or nuisance.deficit)
+        fit = _lsq(fitted, min_share, min_significance, nuisance_b, without=("B",))
+        fit = replace(fit, terms={**fit.terms, "B": NoiseTerm("B", None, reason=reason_b)})
+    terms = fit.terms
+    fitted_tones = fit.tones
+    d2 = fit.deficit
     coeff = np.array([(terms[k].value or 0.0) ** 2 for k in TERM_NAMES])
 
     def variance(tau: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
         out: npt.NDArray[np.float64] = _basis(tau) @ coeff - 3.0 * d2 / tau**2
+        for tone in fitted_tones:
+            out = out + tone.allan_variance(tau)
         return out
 
+    n_fitted = sum(t.resolved for t in terms.values()) + (d2 > 0) + len(fitted_tones)
     goodness = assess(
-        fitted, variance(fitted.tau_s), sum(t.resolved for t in terms.values()) + (d2 > 0), sd,
-        (dense, variance(dense.tau_s)),
-    )  # fmt: skip
-    if dropped_b and not goodness.misfit:  # the model without it misses the floor
+        fitted, variance(fitted.tau_s), n_fitted, fit.sd, (dense, variance(dense.tau_s))
+    )
+    if reason_b is not None and not goodness.misfit:  # the model without B misses the floor
         goodness = replace(goodness, misfit=True, sigma_inflation=max(
-            goodness.sigma_inflation, math.sqrt(max(goodness.reduced, 1.0))))  # fmt: skip
+            goodness.sigma_inflation, goodness.worst_ratio))  # fmt: skip
     if goodness.misfit:
         terms = {
             k: t if t.sigma is None else replace(t, sigma=t.sigma * goodness.sigma_inflation)
@@ -311,25 +318,34 @@ def fit_noise(
         k: (t if t.resolved else replace(t, upper_bound=float(bounds[i])))
         for i, (k, t) in enumerate(terms.items())
     }
-    return NoiseFit(
-        method, terms, floor, floor_tau, original, fit_range, goodness, tuple(tones), d2
-    )
+    return NoiseFit(method, terms, floor, floor_tau, result, fit_range, goodness, fitted_tones, d2)
 
 
-#: A tau where the tones make more than this share of the curve's variance is not fitted.
-_TONE_DOMINATES = 0.8
+@dataclass(frozen=True)
+class _Nuisance:
+    """Columns fitted beside the five terms and never reported as noise terms: the tones
+    found in the spectrum (their shape A^2 sin^4(pi f tau) / (pi f tau)^2, A fitted) and a
+    band limit's deficit (-3 D^2 / tau^2, see :func:`_lsq`)."""
+
+    tones: tuple[Tone, ...] = ()
+    deficit: bool = False
+
+    def columns(self, tau: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        cols = [Tone(t.frequency_hz, 1.0).allan_variance(tau) for t in self.tones]
+        if self.deficit:
+            cols.append(-3.0 / tau**2)
+        return np.column_stack(cols) if cols else np.empty((tau.size, 0))
 
 
-def _without_tones(result: AllanDeviation, tones: tuple[Tone, ...]) -> AllanDeviation:
-    """The curve less the tones' Allan variance (its intervals scaled alike), without the
-    taus the tones dominate; the tones kept on it for the model."""
-    tone_var = np.sum([t.allan_variance(result.tau_s) for t in tones], axis=0)
-    v = result.variance
-    keep = np.flatnonzero(tone_var < _TONE_DOMINATES * v)
-    factor = np.sqrt(np.maximum(v - tone_var, 0.0) / np.maximum(v, np.finfo(float).tiny))
-    reduced = replace(result, deviation=result.deviation * factor,
-                      lower=result.lower * factor, upper=result.upper * factor)  # fmt: skip
-    return subset(reduced, keep) if keep.size < result.tau_s.size else reduced
+@dataclass(frozen=True)
+class _Fit:
+    """One least-squares fit: the terms, the points' standard errors it weighted by, the
+    tones with their fitted amplitudes, and the deficit D^2."""
+
+    terms: dict[str, NoiseTerm]
+    sd: npt.NDArray[np.float64]
+    tones: tuple[Tone, ...] = ()
+    deficit: float = 0.0
 
 
 def _user_span(
@@ -360,14 +376,21 @@ _CONCAVE_TOLERANCE = 0.02
 
 
 def _band_limited_start(
-    thin: AllanDeviation, min_share: float, min_significance: float, max_tau_s: float | None
-) -> tuple[int, dict[str, NoiseTerm], npt.NDArray[np.float64], float]:
+    thin: AllanDeviation,
+    min_share: float,
+    min_significance: float,
+    max_tau_s: float | None,
+    nuisance: _Nuisance,
+) -> tuple[int, _Fit]:
     """The first point of the fit: past the leading points that lie below the model fitted to
     the points after them (:func:`imuchar.fit.goodness.below_extrapolation`), and the fit
-    from there: with the band limit's deficit (see :func:`_lsq`) where one was found."""
+    from there: with the band limit's deficit (see :func:`_lsq`) where one was found.  Points
+    past ``max_tau_s`` are never left out."""
     n = thin.tau_s.size
     limit = min(int(n * _MAX_BAND_SHARE), n - _MIN_FIT_POINTS)
-    terms, sd, _ = _lsq(thin, min_share, min_significance)
+    if max_tau_s is not None:
+        limit = min(limit, int(np.searchsorted(thin.tau_s, max_tau_s, side="right")))
+    fit = _lsq(thin, min_share, min_significance, nuisance)
     if n >= 3 and np.all(thin.variance[:3] > 0):
         # The model's log-log curve is convex: its slope never falls as tau grows.  A band
         # limit makes the first segment flatter than the next (concave); a start that is not
@@ -375,20 +398,21 @@ def _band_limited_start(
         lt, lv = np.log(thin.tau_s[:3]), np.log(thin.variance[:3])
         first, second = (lv[1] - lv[0]) / (lt[1] - lt[0]), (lv[2] - lv[1]) / (lt[2] - lt[1])
         if first <= second + _CONCAVE_TOLERANCE:
-            return 0, terms, sd, 0.0
+            return 0, fit
     start = 0
     while start < limit:
-        rest = subset(thin, np.arange(start + 1, n))
-        rest_terms, rest_sd, _ = _lsq(rest, min_share, min_significance)
+        rest = _lsq(subset(thin, np.arange(start + 1, n)), min_share, min_significance, nuisance)
         parts = _basis(thin.tau_s[start : start + 1])[0] * np.array(
-            [(rest_terms[k].value or 0.0) ** 2 for k in TERM_NAMES]
+            [(rest.terms[k].value or 0.0) ** 2 for k in TERM_NAMES]
         )
-        model = float(parts.sum())
+        model = float(parts.sum()) + sum(
+            float(t.allan_variance(thin.tau_s[start : start + 1])[0]) for t in rest.tones
+        )
         # The relative standard error of that prediction (each term's variance share times
         # its own relative error, 2 sigma / value; correlations ignored).
         rel = [
             2.0 * (t.sigma or 0.0) / t.value * parts[i] / model
-            for i, t in enumerate(rest_terms.values())
+            for i, t in enumerate(rest.terms.values())
             if t.value and model > 0
         ]
         if not below_extrapolation(
@@ -396,40 +420,48 @@ def _band_limited_start(
         ):
             break
         start += 1
-        terms, sd = rest_terms, rest_sd
+        fit = rest
     if start == 0:
-        return 0, terms, sd, 0.0
-    terms, sd, d2 = _lsq(subset(thin, np.arange(start, n)), min_share, min_significance, True)
-    return start, terms, sd, d2
+        return 0, fit
+    deficit = replace(nuisance, deficit=True)
+    return start, _lsq(subset(thin, np.arange(start, n)), min_share, min_significance, deficit)
 
 
-def _consistent_b(
+#: A fitted B is not reported when its floor 0.664 B passes the measured floor's one-sided
+#: 99 % upper limit (from the EDF of the floor's point), or 1.25 times the floor if higher:
+#: the minimum of many noisy points lies below the curve's level, so the margin must be the
+#: point's own scatter, not a fixed factor.
+B_FLOOR_LEVEL = 0.99
+
+
+def _inconsistent_b(
     terms: dict[str, NoiseTerm],
     floor: float | None,
     floor_tau: float | None,
     result: AllanDeviation,
-) -> dict[str, NoiseTerm]:
-    """B unresolved where its floor, 0.664 B, would stand above the curve's measured floor.
+) -> str | None:
+    """Why a fitted B cannot stand (its floor 0.664 B above the curve's measured floor beyond
+    that point's scatter), or None.
 
     The model's value at any tau is at least 0.664 B, so such a B puts the model above the
     curve where the curve is lowest: the fit has traded other terms for it.
     """
     b = terms["B"]
     if b.value is None or floor is None or floor_tau is None:
-        return terms
+        return None
     i = int(np.argmin(np.abs(result.tau_s - floor_tau)))
-    ceiling = max(float(result.upper[i]), floor * B_FLOOR_TOLERANCE)
-    if b.value * FLICKER_FLOOR <= ceiling:
-        return terms
-    reason = (
+    nu = max(float(result.edf[i]), 1e-3)
+    upper = floor * math.sqrt(nu / float(chi2_quantile(1.0 - B_FLOOR_LEVEL, nu)[()]))
+    if b.value * FLICKER_FLOOR <= max(upper, floor * B_FLOOR_TOLERANCE):
+        return None
+    return (
         f"the fit's B ({b.value:.3g}) would put its floor, 0.664 B, above the curve's measured "
-        f"floor ({floor:.3g} at {floor_tau:.3g} s): the model does not describe the curve there"
+        f"floor ({floor:.3g} at {floor_tau:.3g} s) beyond that point's scatter: the model does "
+        "not describe the curve there"
     )
-    return {**terms, "B": NoiseTerm("B", None, reason=reason)}
 
 
-#: A fitted B whose floor 0.664 B passes the measured floor by more than this factor (or its
-#: upper confidence limit, if higher) is not reported.
+#: ... and never below this factor on the floor.
 B_FLOOR_TOLERANCE = 1.25
 
 
@@ -502,8 +534,11 @@ def _weighted_nnls(
     v: npt.NDArray[np.float64],
     nu: npt.NDArray[np.float64],
     allowed: npt.NDArray[np.bool_],
+    always: npt.NDArray[np.bool_],
 ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """Coefficients and covariance of the model restricted to the ``allowed`` columns."""
+    """Coefficients and covariance of the model restricted to the ``allowed`` columns; the
+    ``always`` columns are in the covariance even at zero (a nuisance term at its bound still
+    widens the others' uncertainty)."""
     cols = np.flatnonzero(allowed)
     coeff = np.zeros(a.shape[1])
     cov = np.zeros((a.shape[1], a.shape[1]))
@@ -519,31 +554,35 @@ def _weighted_nnls(
         model = a @ coeff
         sd = np.where(model > 0, model, v) * np.sqrt(2.0 / nu)
     w = 1.0 / sd
-    active = cols[coeff[cols] > 0]
+    active = cols[(coeff[cols] > 0) | always[cols]]
     if active.size:
         aw = a[:, active] * w[:, None]
         scale = np.max(np.abs(aw), axis=0)
+        scale[scale == 0] = 1.0
         info = (aw / scale).T @ (aw / scale)
         cov[np.ix_(active, active)] = np.linalg.pinv(info) / np.outer(scale, scale)
     return coeff, cov
 
 
 def _lsq(
-    result: AllanDeviation, min_share: float, min_significance: float, deficit: bool = False
-) -> tuple[dict[str, NoiseTerm], npt.NDArray[np.float64], float]:
-    """The terms, the standard errors of the points that the final fit weighted by, and the
-    band limit's deficit (the coefficient of -3 / tau^2 in the variance; 0 unless
-    ``deficit``).
+    result: AllanDeviation,
+    min_share: float,
+    min_significance: float,
+    nuisance: _Nuisance | None = None,
+    without: tuple[str, ...] = (),
+) -> _Fit:
+    """The terms (but those ``without``), the standard errors of the points that the final
+    fit weighted by, and the nuisance terms: the tones' amplitudes and the band limit's
+    deficit.
 
     A filter of -3 dB frequency f_c takes about N^2 0.15 / (f_c tau^2) off the variance at
     taus past its time scale (the Allan transfer function's 1/f^2 tail beyond f_c): the shape
-    of the quantization term with the opposite sign.  With ``deficit`` it is fitted as a
-    term of its own, never reported as a noise term.
+    of the quantization term with the opposite sign.  With ``nuisance.deficit`` it is fitted
+    as a term of its own, never reported as a noise term; so are the tones.
     """
     tau = result.tau_s
-    a = _basis(tau)
-    if deficit:
-        a = np.column_stack([a, -a[:, 0]])
+    extra = (nuisance or _Nuisance()).columns(tau)
+    a = np.column_stack([_basis(tau), extra])
     nu = np.maximum(result.edf, 1e-3)
     # Overlapping estimates at neighbouring taus are correlated, so the covariance of an
     # independent-points fit is too small: count the points of one octave as one point, and
@@ -551,13 +590,17 @@ def _lsq(
     octaves = max(math.log2(tau[-1] / tau[0]), 1.0)
     per_octave = max(1.0, (tau.size - 1) / octaves)
     allowed = np.ones(a.shape[1], dtype=bool)
+    for name in without:
+        allowed[TERM_NAMES.index(name)] = False
+    always = np.zeros(a.shape[1], dtype=bool)
+    always[5:] = True
     while True:
-        coeff, cov = _weighted_nnls(a, result.variance, nu, allowed)
+        coeff, cov = _weighted_nnls(a, result.variance, nu, allowed, always)
         sd_c = np.sqrt(np.maximum(np.diag(cov), 0.0) * per_octave)
         model = a @ coeff
         share = (a * coeff) / np.where(model > 0, model, 1.0)[:, None]
         passes = (coeff > 0) & (share.max(axis=0) >= min_share) & (coeff >= min_significance * sd_c)
-        passes[5:] = True  # the deficit is a nuisance term: the fit sets it, never drops it
+        passes[5:] = True  # the nuisance terms: the fit sets them, never drops them
         failing = np.flatnonzero(allowed & ~passes)
         if failing.size == 0:
             break
@@ -572,7 +615,7 @@ def _lsq(
             strength = coeff[failing] / np.maximum(sd_c[failing], 1e-300)
             drop = int(failing[int(np.argmin(strength))])
         allowed[drop] = False
-        if not allowed.any():
+        if not allowed[:5].any():
             break
     terms: dict[str, NoiseTerm] = {}
     for k, name in enumerate(TERM_NAMES):
@@ -585,8 +628,14 @@ def _lsq(
             terms[name] = NoiseTerm(name, None, reason=_reason(name, result))
     model = a @ coeff
     sd = np.where(model > 0, model, result.variance) * np.sqrt(2.0 / nu)
-    d2 = float(coeff[5]) if deficit else 0.0
-    return terms, sd, d2  # fit_noise sets the upper bounds of the terms not resolved
+    tones_in = (nuisance or _Nuisance()).tones
+    tones = tuple(
+        Tone(t.frequency_hz, math.sqrt(float(coeff[5 + i])))
+        for i, t in enumerate(tones_in)
+        if coeff[5 + i] > 0
+    )
+    d2 = float(coeff[-1]) if nuisance is not None and nuisance.deficit else 0.0
+    return _Fit(terms, sd, tones, d2)  # fit_noise sets the upper bounds of the terms not resolved
 
 
 def _local_slope(result: AllanDeviation, i: int) -> float:

@@ -78,8 +78,13 @@ def allan_figure(analysis: LogAnalysis) -> Figure:
         ax.set_title(title, fontsize=10)
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(loc="lower left", fontsize=7)
+        if not fitted:
+            res.text(0.5, 0.5, "the terms come from an overlapping curve: see the table",
+                     ha="center", va="center", transform=res.transAxes, fontsize=8)  # fmt: skip
+            res.set_yticks([])
         res.set_xscale("log")
-        res.set_yscale("log")
+        if fitted:
+            res.set_yscale("log")
         res.axhline(1.0, color="0.3", lw=0.8)
         res.set_xlabel("averaging time tau (s)")
         res.set_ylabel("curve / model")
@@ -99,8 +104,11 @@ def _channel(ax: Axes, res: Axes, ch: ChannelAnalysis, colour: str, factor: floa
         ax.plot(fit.floor_tau_s, fit.floor * factor, "v", color=colour, ms=7)
     if not fitted or (fit.goodness is None and fit.method == "lsq"):
         return  # the terms belong to another curve, or none were fitted
+    r = fit.fit_range
+    lo, hi = (c.tau_s[0], c.tau_s[-1]) if r is None else (r.tau_min_s, r.tau_max_s)
     span = np.geomspace(c.tau_s[0], c.tau_s[-1], 200)
-    ax.loglog(span, fit.model(span) * factor, color=colour, lw=1.6, alpha=0.9)
+    inside = np.geomspace(lo, hi, 200)  # the model holds in the fit range only
+    ax.loglog(inside, fit.model(inside) * factor, color=colour, lw=1.6, alpha=0.9)
     for term in TERM_NAMES:
         t = fit[term]
         if not t.resolved or t.value is None:
@@ -112,7 +120,7 @@ def _channel(ax: Axes, res: Axes, ch: ChannelAnalysis, colour: str, factor: floa
             read = fit.line(term, [read_tau])[0]
             ax.plot(read_tau, read * factor, "s", mfc="none", color=colour, ms=7)
     model = fit.model(c.tau_s)
-    ok = model > 0
+    ok = (model > 0) & (c.tau_s >= lo * (1 - 1e-9)) & (c.tau_s <= hi * (1 + 1e-9))
     if not ok.any():
         return
     tau, m = c.tau_s[ok], model[ok]
