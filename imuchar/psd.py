@@ -24,6 +24,7 @@ inside the band raise the plateau, as they raise the Allan N.
 
 from __future__ import annotations
 
+import bisect
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -32,7 +33,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.arrays import median
 from imuchar.errors import InputError, RecordTooShortError
 from imuchar.records import ImuLog, Sensor, SensorSeries
 
@@ -276,11 +276,18 @@ def find_plateau(
     allowed = math.log(flatness) + 3.0 * np.sqrt(2.0 / (edf * independent))
     best: tuple[int, float, int, int] | None = None  # (length, -spread, start, stop)
     m = keep.size
+    # In plain Python floats: the runs are short (tens of bands) and numpy's per-call cost
+    # dominated (2.6 ms a spectrum, against 1.2); the median is numpy's, bit for bit (the
+    # middle value, or the mean of the two), and a run that passes is summed by numpy.
+    levels, limits = log_level.tolist(), allowed.tolist()
     for i in range(m):
+        ordered = sorted(levels[i : i + MIN_PLATEAU_BANDS - 1])
         for j in range(i + MIN_PLATEAU_BANDS, m + 1):
-            run = log_level[i:j]
-            deviation = np.abs(run - median(run))
-            if np.all(deviation <= allowed[i:j]):
+            bisect.insort(ordered, levels[j - 1])
+            k = len(ordered)
+            centre = ordered[k // 2] if k % 2 else (ordered[k // 2 - 1] + ordered[k // 2]) / 2.0
+            if all(abs(x - centre) <= a for x, a in zip(levels[i:j], limits[i:j], strict=True)):
+                deviation = np.abs(log_level[i:j] - centre)
                 score = (j - i, -float(np.sum(deviation)), i, j)
                 if best is None or score[:2] > best[:2]:
                     best = score
