@@ -193,8 +193,7 @@ def find_warmup(y: FloatArray, rate_hz: float) -> Warmup | None:
     The means of 200 windows of the record are taken.  Those of the first half are fitted
     with ``c + a exp(-t / tau)`` for tau on a grid up to a twelfth of that half (so that it
     settles, to 2 %, within a third of it; a and c by linear least squares).  The best tau
-    counts when
-    ``|a|`` passes :data:`WARMUP_SIGMAS` times the rms change of the window means over
+    counts when ``|a|`` passes :data:`WARMUP_SIGMAS` times the rms change of the window means over
     ``4 tau`` in the second half: what the channel wanders by, settled, over the span the
     exponential takes to settle.  The yardstick comes from the data after the warm-up, not
     from a model fitted to a curve the warm-up itself has raised.
@@ -209,17 +208,23 @@ def find_warmup(y: FloatArray, rate_hz: float) -> Warmup | None:
     half = windows // 2
     first, second = means[:half], means[half:]
     t = (np.arange(half) + 0.5) * step_s
-    best: tuple[float, float, float] | None = None  # (residual, a, tau)
     # 4 tau at most a third of the second half, so that the yardstick holds three
-    # independent changes at least.
-    for tau in np.geomspace(t[1], t[-1] / 12.0, 20):
-        basis = np.column_stack([np.ones(half), np.exp(-t / tau)])
-        coef, *_ = np.linalg.lstsq(basis, first, rcond=None)
-        residual = float(np.sum((basis @ coef - first) ** 2))
-        if best is None or residual < best[0]:
-            best = (residual, float(coef[1]), float(tau))
-    if best is None:
+    # independent changes at least.  Least squares of c + a e for every tau at once.
+    taus = np.geomspace(t[1], t[-1] / 12.0, 20)
+    e = np.exp(-t[None, :] / taus[:, None])  # (taus, windows)
+    n = float(half)
+    se, see = e.sum(axis=1), (e * e).sum(axis=1)
+    sy, sey = float(first.sum()), e @ first
+    det = n * see - se * se
+    ok = det > 0
+    a = np.where(ok, (n * sey - se * sy) / np.where(ok, det, 1.0), 0.0)
+    c = (sy - a * se) / n
+    residual = ((c[:, None] + a[:, None] * e - first[None, :]) ** 2).sum(axis=1)
+    residual = np.where(ok, residual, np.inf)
+    k = int(np.argmin(residual))
+    if not np.isfinite(residual[k]):
         return None
+    best = (float(residual[k]), float(a[k]), float(taus[k]))
     _, amplitude, tau = best
     lag = max(1, round(4.0 * tau / step_s))
     if lag > second.size - 10:

@@ -277,8 +277,8 @@ def find_plateau(
     best: tuple[int, float, int, int] | None = None  # (length, -spread, start, stop)
     m = keep.size
     # In plain Python floats: the runs are short (tens of bands) and numpy's per-call cost
-    # dominated (2.6 ms a spectrum, against 1.2); the median is numpy's, bit for bit (the
-    # middle value, or the mean of the two), and a run that passes is summed by numpy.
+    # dominated (2.6 ms a spectrum, against under 1); the median is numpy's, bit for bit (the
+    # middle value, or the mean of the two).
     levels, limits = log_level.tolist(), allowed.tolist()
     for i in range(m):
         ordered = sorted(levels[i : i + MIN_PLATEAU_BANDS - 1])
@@ -286,9 +286,14 @@ def find_plateau(
             bisect.insort(ordered, levels[j - 1])
             k = len(ordered)
             centre = ordered[k // 2] if k % 2 else (ordered[k // 2 - 1] + ordered[k // 2]) / 2.0
-            if all(abs(x - centre) <= a for x, a in zip(levels[i:j], limits[i:j], strict=True)):
-                deviation = np.abs(log_level[i:j] - centre)
-                score = (j - i, -float(np.sum(deviation)), i, j)
+            spread = 0.0
+            for x, a in zip(levels[i:j], limits[i:j], strict=True):
+                d = abs(x - centre)
+                if d > a:
+                    break
+                spread += d
+            else:
+                score = (j - i, -spread, i, j)
                 if best is None or score[:2] > best[:2]:
                     best = score
     if best is None:
