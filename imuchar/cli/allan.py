@@ -32,7 +32,8 @@ def parse_taus(text: str) -> Any:
             )
         return int(text)
     try:
-        values = [float(v) for v in text.split(",") if v.strip()]
+        # "10s" (or "10 s", "1s,10s") is a tau in seconds; a bare integer is points a decade
+        values = [float(v.strip().removesuffix("s")) for v in text.split(",") if v.strip()]
     except ValueError:
         raise InputError(
             f"--taus {text!r} is not a grid; use octave, decade, all, a number of points per "
@@ -89,7 +90,7 @@ def parse_span(
     "taus_text",
     default="octave",
     show_default=True,
-    help="Tau grid: octave, decade, all, N points per decade, or taus in s (0.1,1,10).",
+    help="Tau grid: octave, decade, all, N points per decade, or taus in s (0.1,1,10 or 10s).",
 )
 @click.option(
     "--fit",

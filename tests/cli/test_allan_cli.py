@@ -252,3 +252,24 @@ def test_out_dir_is_created_with_its_parents(log_path: Path, tmp_path: Path) -> 
         assert len(lines) == 1 and lines[0].startswith("imuchar: error: --out-dir")
         assert "not a folder; give a folder name" in lines[0]
     assert blocker.read_text() == "x"
+
+
+def test_taus_in_seconds_take_a_unit_and_a_bare_integer_is_points_a_decade(
+    log_path: Path, tmp_path: Path
+) -> None:
+    out = tmp_path / "s.json"
+    code, _, _ = run("allan", str(log_path), "--taus", "10s,20s", "--json", str(out))
+    assert code == 0
+    assert json.loads(out.read_text())["channels"][0]["tau_s"] == [10.0, 20.0]
+    code, _, _ = run("allan", str(log_path), "--taus", "10", "--json", str(out))
+    assert code == 0
+    assert len(json.loads(out.read_text())["channels"][0]["tau_s"]) > 20  # 10 a decade
+
+
+def test_fit_taus_and_window_are_checked_as_usage(log_path: Path) -> None:
+    for option, value in (("--fit-taus", "1"), ("--fit-taus", "5:1"), ("--fit-taus", "a:"),
+                          ("--window", "x:10"), ("--window", "-5:")):  # fmt: skip
+        code, _, stderr = run("allan", str(log_path), option, value)
+        assert code == 2 and option in stderr, (option, value, stderr)
+    code, stdout, _ = run("allan", str(log_path), "--fit-taus", "0.5:")
+    assert code == 0 and "fitted on 0.64" in stdout and "(as given)" in stdout
