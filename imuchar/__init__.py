@@ -26,7 +26,7 @@ _PUBLIC = {
     "predict_drift": "imuchar.drift.predict",
     "DriftPrediction": "imuchar.drift.predict",
     "analyse_log": "imuchar.analysis",
-    "analyse_logs": "imuchar.compare",
+    "analyse_logs": "imuchar.app.compare",
 }
 
 __all__ = ["__version__", *sorted(_PUBLIC)]

@@ -11,10 +11,10 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from imuchar import forked
 from imuchar.allan.deviation import AllanDeviation, allan_deviation
 from imuchar.allan.estimators import Estimator
 from imuchar.allan.taus import TauSpec
+from imuchar.app import forked
 from imuchar.checks import (
     Spikes,
     channel_clipping,
@@ -229,8 +229,8 @@ _MODIFIED_BYTES_PER_SAMPLE = 34
 
 def _pieces(work: list[_Job], processes: int, bytes_per_sample: int) -> list[list[_Job]]:
     """``work`` cut into at most ``processes`` runs of channels, as even as they come; none
-    for a record shorter than :data:`imuchar.forked.MIN_SAMPLES`, and fewer where the copies'
-    channels would need more than :data:`imuchar.forked.COPY_BUDGET_BYTES` plus a quarter of
+    for a record shorter than :data:`imuchar.app.forked.MIN_SAMPLES`, and fewer where the copies'
+    channels would need more than :data:`imuchar.app.forked.COPY_BUDGET_BYTES` plus a quarter of
     the log's arrays together.
 
     The quarter: the long-log memory target is the arrays, half of them again and 200 MB;
@@ -294,10 +294,10 @@ def analyse_log(
         open; :func:`imuchar.motion.window`).
     processes : int
         Channels analysed at once, each run of them in a forked copy of this process
-        (:mod:`imuchar.forked`: Linux, no other thread running; elsewhere one by one).  The
+        (:mod:`imuchar.app.forked`: Linux, no other thread running; elsewhere one by one).  The
         results do not depend on it.  Each copy holds its channel's samples and the passes'
         blocks, about 16 bytes a sample (more for the modified deviation): fewer copies are
-        used where they would pass :data:`imuchar.forked.COPY_BUDGET_BYTES` and a quarter of
+        used where they would pass :data:`imuchar.app.forked.COPY_BUDGET_BYTES` and a quarter of
         the log's arrays together (two processes for 10 hours at 400 Hz, one for a day at
         1 kHz).  An hour at 200 Hz on the 2-core
         test machine: 0.18-0.20 s with 2 against 0.25-0.32 s with 1.  (Threads were measured

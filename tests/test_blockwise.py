@@ -107,9 +107,9 @@ def test_an_in_order_log_builds_no_index_until_asked() -> None:
 def test_channels_in_forked_copies_give_what_one_process_gives(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    from imuchar import forked
     from imuchar.analysis import _pieces, analyse_log
-    from imuchar.report import to_json_text
+    from imuchar.app import forked
+    from imuchar.render.allan import to_json_text
     from imuchar.simulate import NoiseModel, simulate
 
     log = simulate(

@@ -18,7 +18,7 @@ from imuchar.arrays import output_step
 from imuchar.departures import find_departures
 from imuchar.fit import fit_noise
 from imuchar.fit.tones import Tone
-from imuchar.report import kalibr_yaml
+from imuchar.render.allan import kalibr_yaml
 from imuchar.simulate import CONSUMER_ACCEL, CONSUMER_GYRO, NoiseModel, simulate
 from imuchar.simulate.departures import Departures, LowPass, Warmup
 from imuchar.simulate.departures import Tone as SimTone

@@ -190,7 +190,7 @@ def allan(
     several logs (or a folder of them), each is analysed on its own and a table compares
     their terms; --json, --csv and --plot then write the comparison, --out-dir each log's.
     """
-    from imuchar.compare import expand_logs
+    from imuchar.app.compare import expand_logs
 
     paths = expand_logs(logs)
     outputs = {"--json": json_path, "--csv": csv_path, "--plot": plot_path}
@@ -218,7 +218,7 @@ def allan(
     data = read_log(log, processes=processes, **reader_kwargs(reader))
 
     from imuchar.analysis import analyse_log
-    from imuchar.report import (
+    from imuchar.render.allan import (
         curves_csv,
         format_table,
         kalibr_bounds,
@@ -276,7 +276,7 @@ def _many(
     plot_path: str | None,
 ) -> None:
     """Several logs: each analysed on its own, then the comparison table and files."""
-    from imuchar.compare import (
+    from imuchar.app.compare import (
         LogSummary,
         analyse_logs,
         comparison_csv,

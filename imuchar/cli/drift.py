@@ -170,8 +170,8 @@ def drift(
     up to the duration, with each source's share.
     """
     from imuchar.drift.predict import predict_drift
-    from imuchar.drift.report import curves_csv, format_table, to_json_text
     from imuchar.records import Sensor
+    from imuchar.render.drift import curves_csv, format_table, to_json_text
     from imuchar.spec.quantities import parse_quantity
 
     duration_s = _duration(duration_text, "--duration")

@@ -52,7 +52,7 @@ def spectra_of(
 
 def echo_spectra(spectra: LogSpectra) -> None:
     """Print the plateau table, and the warnings on stderr."""
-    from imuchar.spec.psd_report import format_spectra
+    from imuchar.render.psd import format_spectra
 
     for warning in spectra.warnings:
         click.echo(f"imuchar: warning: {warning}", err=True)
@@ -91,7 +91,7 @@ def psd(
     echo_spectra(spectra)
     texts: dict[str, str] = {}
     if json_path or csv_path:
-        from imuchar.spec.psd_report import spectra_csv, spectra_json_text
+        from imuchar.render.psd import spectra_csv, spectra_json_text
 
         for path, render in ((json_path, spectra_json_text), (csv_path, spectra_csv)):
             if path:

@@ -98,7 +98,7 @@ def spec(
     figures = {o: options.pop(_dest(o)) for o, _, _, _ in FIGURES}
     reader = options
     if list_presets:
-        from imuchar.spec.render import format_presets
+        from imuchar.render.spec import format_presets
 
         click.echo(format_presets(), nl=False)
         return
@@ -152,12 +152,12 @@ def _spec(
     kalibr_path: str | None,
     rostopic: str,
 ) -> None:
+    from imuchar.render.kalibr import spec_kalibr_yaml
+    from imuchar.render.spec import format_spec, format_white_noise
     from imuchar.spec.conversions import read_white_noise
     from imuchar.spec.datasheet import merge_spec, parse_datasheet
     from imuchar.spec.files import load_spec, spec_to_json_text
-    from imuchar.spec.kalibr import spec_kalibr_yaml
     from imuchar.spec.presets import get_preset
-    from imuchar.spec.render import format_spec, format_white_noise
 
     if spec_file is not None and preset is not None:
         raise InputError(f"give SPEC_FILE ({spec_file}) or --preset {preset}, not both")

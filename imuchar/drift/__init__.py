@@ -4,7 +4,7 @@
 and returns a :class:`~imuchar.drift.predict.DriftPrediction`: a Monte Carlo of the strapdown
 navigation equations (:mod:`imuchar.drift.strapdown`) driven by errors synthesised from the
 spec (:mod:`imuchar.drift.sources`), beside the closed-form law of each source alone
-(:mod:`imuchar.drift.laws`).  :mod:`imuchar.drift.report` renders it as a table, JSON
+(:mod:`imuchar.drift.laws`).  :mod:`imuchar.render.drift` renders it as a table, JSON
 (``imuchar.drift/1``) and CSV.
 """
 

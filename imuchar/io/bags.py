@@ -16,7 +16,7 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from imuchar import forked
+from imuchar.app import forked
 from imuchar.errors import ImucharError, InputError, LogError, ReadInterrupted
 from imuchar.io.columns import ABSURD_VALUE
 from imuchar.io.files import watch_interrupts
@@ -179,7 +179,7 @@ class _Progress:
             from tqdm import tqdm
 
             class Bar(tqdm):  # type: ignore[misc]
-                monitor_interval = 0  # no monitor thread: the read may fork (imuchar.forked)
+                monitor_interval = 0  # no monitor thread: the read may fork (imuchar.app.forked)
 
             self._bar = Bar(
                 total=self.total, unit="B", unit_scale=True, delay=PROGRESS_DELAY_S,
@@ -233,7 +233,7 @@ def _parts(
     container: Container, processes: int, wanted: tuple[_Wanted, ...]
 ) -> tuple[Container, ...]:
     """The parts to read at once: as many as ``processes`` allows, each of at least
-    :data:`imuchar.forked.MIN_SAMPLES` messages (with about equal shares of the messages
+    :data:`imuchar.app.forked.MIN_SAMPLES` messages (with about equal shares of the messages
     asked for: :meth:`~imuchar.io.messages.Container.split`).
 
     No memory budget: every part is decoded into its slot of the same arrays, in memory shared
@@ -370,9 +370,9 @@ def read_container(
         Read only this sensor (half the memory of a long log).
     processes : int
         Read the file in up to this many parts at once, each but the first in a forked copy of
-        this process (:mod:`imuchar.forked`), where the container can be cut
+        this process (:mod:`imuchar.app.forked`), where the container can be cut
         (:meth:`~imuchar.io.messages.Container.split`: an MCAP file with its summary) and the
-        copies' arrays fit :data:`imuchar.forked.COPY_BUDGET_BYTES`.  The log is the same
+        copies' arrays fit :data:`imuchar.app.forked.COPY_BUDGET_BYTES`.  The log is the same
         whatever it is.
 
     Raises

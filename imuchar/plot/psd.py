@@ -5,7 +5,7 @@ from __future__ import annotations
 from matplotlib.figure import Figure
 
 from imuchar.psd import LogSpectra
-from imuchar.spec.psd_report import plateau_units
+from imuchar.render.psd import plateau_units
 
 _COLOURS = ("tab:red", "tab:green", "tab:blue")
 

@@ -8,6 +8,6 @@ with pint), or from a JSON file written by ``imuchar allan --json`` or ``imuchar
   ``files``: ``imuchar.spec/1`` and ``imuchar.allan/1`` documents.
 - ``conversions``: every white-noise form (random walk, noise density, PSD one- and
   two-sided, per-sample sigma) and every term in every datasheet unit.
-- ``datasheet``: a spec from datasheet figures over a preset or a file; ``kalibr``: the
-  ``imu.yaml`` writer shared with ``imuchar allan``; ``render`` and ``psd_report``: text.
+- ``datasheet``: a spec from datasheet figures over a preset or a file.  Their renderings
+  (text, the Kalibr ``imu.yaml``) are in :mod:`imuchar.render`.
 """

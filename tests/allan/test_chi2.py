@@ -404,7 +404,7 @@ def test_the_module_imports_numpy_and_math_only() -> None:
 
 def test_the_allan_path_does_not_import_scipy_special() -> None:
     modules = _modules_after(
-        "import imuchar.analysis, imuchar.report, imuchar.cli.allan, imuchar.fit\n"
+        "import imuchar.analysis, imuchar.render.allan, imuchar.cli.allan, imuchar.fit\n"
         "import imuchar.allan.confidence"
     )
     assert "scipy.special" not in modules

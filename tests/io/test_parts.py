@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from imuchar import forked
+from imuchar.app import forked
 from imuchar.errors import LogError
 from imuchar.io import read_log, write_log
 from imuchar.io.mcap import McapContainer

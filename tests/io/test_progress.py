@@ -80,7 +80,7 @@ def test_a_bar_of_a_read_in_parts_moves_for_the_whole_file(
     """The first part's bar stands for the file: it passes half way before the read ends."""
     import tqdm
 
-    from imuchar import forked
+    from imuchar.app import forked
 
     if not forked.can_fork():
         pytest.skip("forks only on Linux")

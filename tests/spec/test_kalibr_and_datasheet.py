@@ -8,8 +8,8 @@ import pytest
 
 from imuchar import __version__
 from imuchar.errors import InputError
+from imuchar.render.kalibr import KalibrEntry, format_kalibr, spec_kalibr_yaml
 from imuchar.spec.datasheet import merge_spec, parse_datasheet
-from imuchar.spec.kalibr import KalibrEntry, format_kalibr, spec_kalibr_yaml
 from imuchar.spec.model import ImuSpec, SensorSpec
 from imuchar.spec.presets import get_preset
 

@@ -18,7 +18,7 @@ from imuchar.analysis import ChannelAnalysis, LogAnalysis
 from imuchar.errors import InputError
 from imuchar.fit import TERM_NAMES
 from imuchar.records import SENSORS, Sensor, SensorSeries
-from imuchar.spec.kalibr import KALIBR_KEYS, KalibrEntry, format_kalibr
+from imuchar.render.kalibr import KALIBR_KEYS, KalibrEntry, format_kalibr
 from imuchar.units import DATASHEET, SI_LABEL, TERM_TITLES
 
 SCHEMA = "imuchar.allan/1"

@@ -1,4 +1,4 @@
-"""imuchar.forked: pieces of work in forked copies, and this process as the fallback for each."""
+"""imuchar.app.forked: pieces of work in forked copies, this process the fallback for each."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from imuchar import forked
+from imuchar.app import forked
 
 pytestmark = pytest.mark.skipif(not forked.can_fork(), reason="forks only on Linux")
 

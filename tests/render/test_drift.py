@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from imuchar.drift.predict import QUANTITIES, DriftPrediction, predict_drift
-from imuchar.drift.report import SCHEMA, curves_csv, format_table, to_json, to_json_text
+from imuchar.render.drift import SCHEMA, curves_csv, format_table, to_json, to_json_text
 from imuchar.spec.model import ImuSpec, SensorSpec
 
 

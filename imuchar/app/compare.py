@@ -187,7 +187,7 @@ def _run(job: _Job) -> LogSummary:
     from imuchar.analysis import analyse_log
     from imuchar.atomic import atomic_output
     from imuchar.io import read_log
-    from imuchar.report import to_json_text
+    from imuchar.render.allan import to_json_text
 
     try:
         log = read_log(job.path, **job.reader)

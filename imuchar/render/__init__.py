@@ -1,0 +1,1 @@
+"""Results to text and documents: tables, JSON, CSV, Kalibr YAML (no files written here)."""
