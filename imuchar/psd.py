@@ -27,17 +27,13 @@ from __future__ import annotations
 import bisect
 import itertools
 import math
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
 from imuchar.errors import InputError, RecordTooShortError
-from imuchar.records import ImuLog, Sensor, SensorSeries
-
-if TYPE_CHECKING:
-    from imuchar.analysis import LogAnalysis
+from imuchar.records import Sensor, SensorSeries
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -386,80 +382,11 @@ def noise_spectrum(
     )
 
 
-@dataclass(frozen=True)
-class LogSpectra:
-    """The noise spectra of a log's sensors, and the Allan analysis of the same log.
-
-    Attributes
-    ----------
-    log : ImuLog
-    spectra : tuple of NoiseSpectrum
-        One per sensor, gyro first.
-    analysis : LogAnalysis or None
-        The Allan curves and terms (``None`` if not asked for).
-    warnings : tuple of str
-    """
-
-    log: ImuLog
-    spectra: tuple[NoiseSpectrum, ...]
-    analysis: LogAnalysis | None = None
-    warnings: tuple[str, ...] = field(default=())
-
-    def allan_n(self, name: str) -> float | None:
-        """The Allan-fit N of a channel, SI, or ``None`` (not resolved, or no analysis)."""
-        if self.analysis is None:
-            return None
-        for ch in self.analysis.channels:
-            if ch.name == name:
-                value: float | None = ch.fit["N"].value
-                return value
-        return None
-
-
-def log_spectra(
-    log: ImuLog,
-    *,
-    segment_length: int | None = None,
-    flatness: float = FLATNESS,
-    allan: bool = True,
-) -> LogSpectra:
-    """:func:`noise_spectrum` of every sensor of a log, beside its Allan analysis.
-
-    Parameters
-    ----------
-    log : ImuLog
-    segment_length, flatness
-        As for :func:`noise_spectrum`.
-    allan : bool
-        Also run :func:`imuchar.analysis.analyse_log` (default settings) for the Allan N.
-
-    Returns
-    -------
-    LogSpectra
-    """
-    spectra = tuple(
-        noise_spectrum(s, segment_length=segment_length, flatness=flatness) for s in log.sensors
-    )
-    warnings = list(log.warnings)
-    for spectrum in spectra:
-        for name, plateau in zip(spectrum.names, spectrum.plateaus, strict=True):
-            if not plateau.found:
-                warnings.append(f"{name}: no white-noise plateau: {plateau.reason}")
-    analysis = None
-    if allan:
-        from imuchar.analysis import analyse_log
-
-        analysis = analyse_log(log)
-    return LogSpectra(log, spectra, analysis, tuple(warnings))
-
-
 __all__ = [
-    "LogSpectra",
     "NoiseSpectrum",
     "Plateau",
     "default_segment_length",
     "find_plateau",
-    "log_spectra",
     "noise_spectrum",
     "welch_edf",
 ]

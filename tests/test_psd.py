@@ -9,9 +9,10 @@ import pytest
 import scipy.signal
 
 from imuchar.errors import InputError, RecordTooShortError
-from imuchar.psd import default_segment_length, find_plateau, log_spectra, noise_spectrum
+from imuchar.psd import default_segment_length, find_plateau, noise_spectrum
 from imuchar.records import Gap, SensorSeries, Timing
 from imuchar.simulate import CONSUMER_ACCEL, CONSUMER_GYRO, NoiseModel, simulate
+from imuchar.spectra import log_spectra
 
 RATE = 200.0
 

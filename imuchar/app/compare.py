@@ -8,92 +8,22 @@ summaries: the terms with their sigmas and the curves, not the samples.
 
 from __future__ import annotations
 
-import json
-import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
+from imuchar.comparison import Comparison, LogSummary, summarise
 from imuchar.errors import ImucharError, InputError
-from imuchar.records import Sensor
-from imuchar.units import DATASHEET
 
-SCHEMA = "imuchar.allan-compare/1"
-#: The terms the comparison shows (the ones a filter needs, and the floor's coefficient).
-COMPARED = ("N", "B", "K")
 #: Suffixes of the files a folder of logs is searched for (ROS 2 bags are folders).
 LOG_SUFFIXES = (".mcap", ".bag", ".db3", ".parquet", ".pq", ".csv", ".txt")
 
 FloatArray = npt.NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class ChannelSummary:
-    """One axis of one log: its terms (SI, None if not resolved) and its curve."""
-
-    name: str
-    sensor: Sensor
-    terms: dict[str, float | None]
-    sigmas: dict[str, float | None]
-    tau_s: FloatArray
-    deviation: FloatArray
-
-
-@dataclass(frozen=True)
-class LogSummary:
-    """What the comparison keeps of one log; ``error`` is set (and the rest empty) if it failed.
-
-    Attributes
-    ----------
-    path : str
-    label : str
-        A short unique name for tables and legends (the file name, made unique).
-    rate_hz, duration_s : float
-    channels : tuple of ChannelSummary
-    warnings : tuple of str
-    error : str or None
-        The one-line error of a log that could not be analysed.
-    outputs : tuple of str
-        The files written for this log.
-    """
-
-    path: str
-    label: str
-    rate_hz: float = math.nan
-    duration_s: float = math.nan
-    channels: tuple[ChannelSummary, ...] = ()
-    warnings: tuple[str, ...] = ()
-    error: str | None = None
-    outputs: tuple[str, ...] = ()
-
-    def channel(self, name: str) -> ChannelSummary | None:
-        """The channel called ``name`` (``gyro_x``...), or None."""
-        return next((c for c in self.channels if c.name == name), None)
-
-
-@dataclass(frozen=True)
-class Comparison:
-    """Every log's summary, in the order given."""
-
-    logs: tuple[LogSummary, ...]
-    options: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def failed(self) -> tuple[LogSummary, ...]:
-        """The logs that could not be analysed."""
-        return tuple(s for s in self.logs if s.error is not None)
-
-    @property
-    def channel_names(self) -> tuple[str, ...]:
-        """Every channel that some log has, gyro first, in axis order."""
-        names = {c.name for s in self.logs for c in s.channels}
-        order = [f"{s}_{a}" for s in ("gyro", "accel") for a in "xyz"]
-        return tuple(n for n in order if n in names)
 
 
 def expand_logs(paths: Sequence[str]) -> list[str]:
@@ -150,26 +80,6 @@ def labels(paths: Sequence[str]) -> list[str]:
     return out
 
 
-def summarise(analysis: Any, path: str, label: str, outputs: Sequence[str] = ()) -> LogSummary:
-    """The :class:`LogSummary` of a :class:`~imuchar.analysis.LogAnalysis`."""
-    channels = tuple(
-        ChannelSummary(
-            name=ch.name,
-            sensor=ch.sensor,
-            terms={k: ch.fit[k].value for k in COMPARED},
-            sigmas={k: ch.fit[k].sigma for k in COMPARED},
-            tau_s=np.asarray(ch.curve.tau_s, dtype=np.float64),
-            deviation=np.asarray(ch.curve.deviation, dtype=np.float64),
-        )
-        for ch in analysis.channels
-    )
-    first = analysis.log.sensors[0].timing
-    return LogSummary(
-        path=path, label=label, rate_hz=first.rate_hz, duration_s=first.duration_s,
-        channels=channels, warnings=tuple(analysis.warnings), outputs=tuple(outputs),
-    )  # fmt: skip
-
-
 @dataclass(frozen=True)
 class _Job:
     """One log's work, sent to a worker process (picklable)."""
@@ -185,8 +95,8 @@ class _Job:
 def _run(job: _Job) -> LogSummary:
     """Read, analyse, write this log's outputs; an ImucharError becomes the summary's error."""
     from imuchar.analysis import analyse_log
-    from imuchar.atomic import atomic_output
     from imuchar.io import read_log
+    from imuchar.io.atomic import atomic_output
     from imuchar.render.allan import to_json_text
 
     try:
@@ -279,93 +189,3 @@ def analyse_logs(
                 if on_done:
                     on_done(summary)
     return Comparison(tuple(results[n] for n in names), dict(analysis or {}))
-
-
-def _fmt(value: float | None, sigma: float | None, per_si: float) -> str:
-    if value is None:
-        return "-"
-    text = f"{value * per_si:.4g}"
-    if sigma is not None and math.isfinite(sigma):
-        text += f" ±{sigma * per_si:.2g}"
-    return text
-
-
-def comparison_table(comparison: Comparison) -> str:
-    """The terms of every log side by side: one block per sensor and term, a row per log."""
-    from imuchar.units import TERM_TITLES
-
-    lines: list[str] = []
-    names = comparison.channel_names
-    width = max([len(s.label) for s in comparison.logs] + [3])
-    for sensor in ("gyro", "accel"):
-        mine = [n for n in names if n.startswith(sensor)]
-        if not mine:
-            continue
-        for term in COMPARED:
-            unit = DATASHEET[sensor][term]
-            lines.append(f"{sensor} {term} ({TERM_TITLES[sensor][term]}), {unit.label}, ±1 sigma")
-            lines.append(f"  {'log':<{width}}" + "".join(f"{n[-1]:>20}" for n in mine))
-            for s in comparison.logs:
-                if s.error is not None:
-                    lines.append(f"  {s.label:<{width}}  failed: see the error above")
-                    continue
-                cells = []
-                for n in mine:
-                    ch = s.channel(n)
-                    cells.append(
-                        "-" if ch is None else _fmt(ch.terms[term], ch.sigmas[term], unit.per_si)
-                    )
-                lines.append(f"  {s.label:<{width}}" + "".join(f"{c:>20}" for c in cells))
-            lines.append("")
-    lines.append("- : not resolved on that log (see its warnings)")
-    return "\n".join(lines) + "\n"
-
-
-def comparison_json(comparison: Comparison) -> str:
-    """The ``imuchar.allan-compare/1`` document (SI, ``null`` = not resolved)."""
-    from imuchar import __version__
-
-    def num(v: float | None) -> float | None:
-        return None if v is None or not math.isfinite(v) else float(v)
-
-    doc = {
-        "schema": SCHEMA,
-        "imuchar_version": __version__,
-        "options": {
-            k: v for k, v in comparison.options.items() if isinstance(v, str | float | int)
-        },
-        "logs": [
-            {
-                "path": s.path, "label": s.label, "error": s.error,
-                "rate_hz": num(s.rate_hz), "duration_s": num(s.duration_s),
-                "outputs": list(s.outputs), "warnings": list(s.warnings),
-                "channels": {
-                    c.name: {
-                        "sensor": c.sensor,
-                        "terms": {k: num(c.terms[k]) for k in COMPARED},
-                        "term_sigma": {k: num(c.sigmas[k]) for k in COMPARED},
-                    }
-                    for c in s.channels
-                },
-            }
-            for s in comparison.logs
-        ],
-    }  # fmt: skip
-    return json.dumps(doc, indent=1, allow_nan=False) + "\n"
-
-
-def comparison_csv(comparison: Comparison) -> str:
-    """Long-form CSV: log, channel, term, SI value and sigma, datasheet value and unit."""
-    rows = ["log,path,channel,sensor,term,value_si,sigma_si,value_datasheet,unit_datasheet"]
-    for s in comparison.logs:
-        for c in s.channels:
-            for term in COMPARED:
-                unit = DATASHEET[c.sensor][term]
-                v, sg = c.terms[term], c.sigmas[term]
-                shown = "" if v is None else f"{v * unit.per_si:.8g}"
-                rows.append(
-                    f"{s.label},{s.path},{c.name},{c.sensor},{term},"
-                    f"{'' if v is None else f'{v:.8g}'},{'' if sg is None else f'{sg:.8g}'},"
-                    f"{shown},{unit.label}"
-                )
-    return "\n".join(rows) + "\n"

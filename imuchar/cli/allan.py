@@ -276,13 +276,9 @@ def _many(
     plot_path: str | None,
 ) -> None:
     """Several logs: each analysed on its own, then the comparison table and files."""
-    from imuchar.app.compare import (
-        LogSummary,
-        analyse_logs,
-        comparison_csv,
-        comparison_json,
-        comparison_table,
-    )
+    from imuchar.app.compare import analyse_logs
+    from imuchar.comparison import LogSummary
+    from imuchar.render.compare import comparison_csv, comparison_json, comparison_table
 
     for path in (json_path, csv_path):
         check_output(path)

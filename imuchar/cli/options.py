@@ -24,7 +24,7 @@ def write_outputs(
     """Each text to its file, then the plot that ``figure()`` draws, saved by ``save(fig,
     path, format)`` (default :func:`imuchar.plot.allan.save_figure`, imported then): every
     one atomically (complete, or the old file left as it was)."""
-    from imuchar.atomic import atomic_output
+    from imuchar.io.atomic import atomic_output
 
     for path, text in texts.items():
         with atomic_output(path) as tmp:

@@ -11,7 +11,7 @@ from imuchar.cli.options import PLOT_FORMATS, check_output, cpus, write_outputs
 from imuchar.cli.reader_options import reader_kwargs, reader_options
 
 if TYPE_CHECKING:
-    from imuchar.psd import LogSpectra
+    from imuchar.spectra import LogSpectra
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -44,7 +44,7 @@ def spectra_of(
 ) -> LogSpectra:
     """Read LOG with the reader options and make its spectra (and Allan analysis)."""
     from imuchar.io import read_log
-    from imuchar.psd import log_spectra
+    from imuchar.spectra import log_spectra
 
     data = read_log(log, processes=cpus(), **reader_kwargs(reader))
     return log_spectra(data, segment_length=segment_length, flatness=flatness, allan=allan)

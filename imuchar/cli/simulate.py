@@ -394,8 +394,8 @@ def simulate(
     """
     import json
 
-    from imuchar.atomic import atomic_output
     from imuchar.io import write_log
+    from imuchar.io.atomic import atomic_output
     from imuchar.simulate import NoiseModel, truth
     from imuchar.simulate import simulate as simulate_log
 

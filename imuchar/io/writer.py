@@ -10,8 +10,8 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.atomic import atomic_output
 from imuchar.errors import InputError, OutputError
+from imuchar.io.atomic import atomic_output
 from imuchar.records import ImuLog
 
 __all__ = ["write_log"]

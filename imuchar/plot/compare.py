@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from matplotlib.figure import Figure
 
-from imuchar.app.compare import Comparison
+from imuchar.comparison import Comparison
 from imuchar.units import DEG, HOUR
 
 _PLOT_UNIT = {"gyro": ("deg/h", HOUR / DEG), "accel": ("m/s$^2$", 1.0)}

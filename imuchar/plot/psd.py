@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from matplotlib.figure import Figure
 
-from imuchar.psd import LogSpectra
-from imuchar.render.psd import plateau_units
+from imuchar.spec.conversions import plateau_units
+from imuchar.spectra import LogSpectra
 
 _COLOURS = ("tab:red", "tab:green", "tab:blue")
 

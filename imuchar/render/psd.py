@@ -7,19 +7,11 @@ import math
 from typing import Any
 
 from imuchar import __version__
-from imuchar.psd import LogSpectra, NoiseSpectrum
-from imuchar.records import Sensor
-from imuchar.spec.conversions import WHITE_UNITS
-from imuchar.units import DisplayUnit
+from imuchar.psd import NoiseSpectrum
+from imuchar.spec.conversions import plateau_units
+from imuchar.spectra import LogSpectra
 
 SCHEMA = "imuchar.psd/1"
-
-
-def plateau_units(sensor: Sensor | None) -> tuple[DisplayUnit, DisplayUnit]:
-    """(PSD unit, N unit) to show a sensor's plateau in: datasheet units, SI without a sensor."""
-    if sensor is None:
-        return DisplayUnit("SI^2/Hz", 1.0), DisplayUnit("SI/sqrt(Hz)", 1.0)
-    return WHITE_UNITS[sensor]["psd"][0], WHITE_UNITS[sensor]["walk"][0]
 
 
 def _num(value: float | None) -> float | None:

@@ -608,3 +608,10 @@ def read_white_noise(text: str, convention: Convention | None = None) -> WhiteNo
         f"{number} (m/s^2)^2/Hz), a noise density ({number} deg/h/sqrt(Hz), {number} "
         f"ug/sqrt(Hz)) or a random walk ({number} deg/sqrt(h), {number} m/s/sqrt(h))"
     )
+
+
+def plateau_units(sensor: Sensor | None) -> tuple[DisplayUnit, DisplayUnit]:
+    """(PSD unit, N unit) to show a sensor's plateau in: datasheet units, SI without a sensor."""
+    if sensor is None:
+        return DisplayUnit("SI^2/Hz", 1.0), DisplayUnit("SI/sqrt(Hz)", 1.0)
+    return WHITE_UNITS[sensor]["psd"][0], WHITE_UNITS[sensor]["walk"][0]

@@ -14,7 +14,7 @@ from typing import Any
 
 import pytest
 
-from imuchar.atomic import atomic_output
+from imuchar.io.atomic import atomic_output
 from tests.badinput.helpers import run, still_log, write_format
 
 OLD_JSON = '{"old": true}\n'

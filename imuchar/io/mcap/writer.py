@@ -8,8 +8,8 @@ from typing import Any, BinaryIO, Literal
 
 import numpy as np
 
-from imuchar.atomic import atomic_output
 from imuchar.errors import InputError, OutputError
+from imuchar.io.atomic import atomic_output
 from imuchar.io.messages import IMU, VECTOR3_STAMPED, MessageEncoding
 from imuchar.io.streams import (
     FRAME_ID,

@@ -9,8 +9,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.atomic import atomic_output
 from imuchar.errors import InputError, OutputError
+from imuchar.io.atomic import atomic_output
 from imuchar.io.messages import IMU, VECTOR3_STAMPED
 from imuchar.io.ros1.records import COMPRESSIONS, Compression
 from imuchar.io.streams import LOG_DELAY_NS, Clock, plan_streams, ros1_rows
