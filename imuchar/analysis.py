@@ -14,7 +14,6 @@ import numpy.typing as npt
 from imuchar.allan.deviation import AllanDeviation, allan_deviation
 from imuchar.allan.estimators import Estimator
 from imuchar.allan.taus import TauSpec
-from imuchar.app import forked
 from imuchar.checks import (
     Spikes,
     channel_clipping,
@@ -227,28 +226,43 @@ _CHANNEL_BYTES_PER_SAMPLE = 18
 _MODIFIED_BYTES_PER_SAMPLE = 34
 
 
-def _pieces(work: list[_Job], processes: int, bytes_per_sample: int) -> list[list[_Job]]:
-    """``work`` cut into at most ``processes`` runs of channels, as even as they come; none
-    for a record shorter than :data:`imuchar.app.forked.MIN_SAMPLES`, and fewer where the copies'
-    channels would need more than :data:`imuchar.app.forked.COPY_BUDGET_BYTES` plus a quarter of
-    the log's arrays together.
+@dataclass(frozen=True)
+class ChannelWork:
+    """The channels of a log, as a runner gets them.
 
-    The quarter: the long-log memory target is the arrays, half of them again and 200 MB;
-    this process's own channel in flight takes about a quarter of the arrays (16 of the 64
-    bytes of a sample of six channels and its time), which leaves the copies the rest.
+    Attributes
+    ----------
+    jobs : tuple of callables
+        One per channel, in order; each returns that channel's :class:`ChannelAnalysis`.
+    bytes_per_sample : int
+        What one channel in flight holds beyond the log, bytes a sample
+        (:func:`bytes_per_sample`).
+    samples : int
+        The samples of the longest channel.
+    log_bytes : int
+        The bytes of the log's arrays (its samples and time stamps).
     """
-    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
-        raise InputError(f"processes must be a whole number, at least 1; got {processes!r}")
-    samples = max((job[1].data.shape[0] for job in work), default=0)
-    if samples < forked.MIN_SAMPLES:
-        return [work]
-    held = {id(a): a for job in work for a in (job[1].data, job[1].time_s)}  # time_s shared
-    arrays = sum(a.nbytes for a in held.values())
-    budget = forked.COPY_BUDGET_BYTES + arrays // 4
-    affordable = 1 + budget // max(1, bytes_per_sample * samples)
-    n = max(1, min(processes, len(work), affordable))
-    edges = [k * len(work) // n for k in range(n + 1)]
-    return [work[a:b] for a, b in itertools.pairwise(edges)]
+
+    jobs: tuple[Callable[[], ChannelAnalysis], ...]
+    bytes_per_sample: int
+    samples: int
+    log_bytes: int
+
+
+#: How the channels of a log are run: a runner returns the results of ``work.jobs`` in their
+#: order.  The core runs them here, one after the other (:func:`run_here`);
+#: :func:`imuchar.app.channels.analyse_log` runs them in forked copies of the process.
+ChannelRunner = Callable[[ChannelWork], list[ChannelAnalysis]]
+
+
+def run_here(work: ChannelWork) -> list[ChannelAnalysis]:
+    """Run every channel in this process, in order."""
+    return [job() for job in work.jobs]
+
+
+def bytes_per_sample(estimator: Estimator) -> int:
+    """The bytes a sample that one channel in flight holds beyond the log (see the constants)."""
+    return _MODIFIED_BYTES_PER_SAMPLE if estimator == "modified" else _CHANNEL_BYTES_PER_SAMPLE
 
 
 def analyse_log(
@@ -260,10 +274,10 @@ def analyse_log(
     confidence: float = 0.683,
     gaps: GapPolicy = "segments",
     outliers: OutlierPolicy = "keep",
-    processes: int = 1,
     fit_taus: tuple[float | None, float | None] | None = None,
     motion: MotionPolicy = "detect",
     window_s: tuple[float | None, float | None] | None = None,
+    runner: ChannelRunner = run_here,
 ) -> LogAnalysis:
     """Allan curve and IEEE 952 terms of every axis of every sensor in ``log``.
 
@@ -292,16 +306,10 @@ def analyse_log(
     window_s : (float or None, float or None), optional
         Analyse only the samples between these times after the first sample, s (either end
         open; :func:`imuchar.motion.window`).
-    processes : int
-        Channels analysed at once, each run of them in a forked copy of this process
-        (:mod:`imuchar.app.forked`: Linux, no other thread running; elsewhere one by one).  The
-        results do not depend on it.  Each copy holds its channel's samples and the passes'
-        blocks, about 16 bytes a sample (more for the modified deviation): fewer copies are
-        used where they would pass :data:`imuchar.app.forked.COPY_BUDGET_BYTES` and a quarter of
-        the log's arrays together (two processes for 10 hours at 400 Hz, one for a day at
-        1 kHz).  An hour at 200 Hz on the 2-core
-        test machine: 0.18-0.20 s with 2 against 0.25-0.32 s with 1.  (Threads were measured
-        slower than one: the many small steps of the fit and intervals share the GIL.)
+    runner : ChannelRunner
+        How the channels are run: here, one after the other, by default.
+        :func:`imuchar.app.channels.analyse_log` runs them in forked copies of the process;
+        the results do not depend on it.
 
     Returns
     -------
@@ -338,14 +346,18 @@ def analyse_log(
             gaps=gaps, outliers=outliers, fit_taus=fit_taus, still=pieces[job[1].sensor],
         )  # fmt: skip
 
-    def run(piece: list[_Job]) -> Callable[[], list[ChannelAnalysis]]:
-        return lambda: [one(job) for job in piece]
+    def thunk(job: _Job) -> Callable[[], ChannelAnalysis]:
+        return lambda: one(job)
 
-    per_sample = (
-        _MODIFIED_BYTES_PER_SAMPLE if estimator == "modified" else _CHANNEL_BYTES_PER_SAMPLE
+    held = {id(a): a for s in log.sensors for a in (s.data, s.time_s)}  # time_s may be shared
+    channels = runner(
+        ChannelWork(
+            tuple(thunk(job) for job in work),
+            bytes_per_sample(estimator),
+            max((s.data.shape[0] for s in log.sensors), default=0),
+            sum(a.nbytes for a in held.values()),
+        )
     )
-    done = forked.in_parallel([run(piece) for piece in _pieces(work, processes, per_sample)])
-    channels = [channel for piece in done for channel in piece]
     warnings += [ch.clipping for ch in channels if ch.clipping]
     for ch in channels:
         rate = ch.curve.rate_hz

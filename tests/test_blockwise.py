@@ -107,8 +107,9 @@ def test_an_in_order_log_builds_no_index_until_asked() -> None:
 def test_channels_in_forked_copies_give_what_one_process_gives(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    from imuchar.analysis import _pieces, analyse_log
     from imuchar.app import forked
+    from imuchar.app.channels import analyse_log
+    from imuchar.app.channels import pieces as app_pieces
     from imuchar.render.allan import to_json_text
     from imuchar.simulate import NoiseModel, simulate
 
@@ -118,6 +119,19 @@ def test_channels_in_forked_copies_give_what_one_process_gives(
         accel=NoiseModel(random_walk=2e-3),
     )  # fmt: skip
     one = analyse_log(log, processes=1)
+    assert log.gyro is not None
+    log_bytes = (
+        log.gyro.data.nbytes
+        + log.gyro.time_s.nbytes
+        + (0 if log.accel is None else log.accel.data.nbytes)
+    )
+    samples = log.gyro.data.shape[0]
+
+    def _pieces(work: list[object], processes: int, per_sample: int) -> list[list[object]]:
+        one_series = log.gyro.data.nbytes + log.gyro.time_s.nbytes  # type: ignore[union-attr]
+        return app_pieces(work, processes, per_sample, samples, one_series)
+
+    assert log_bytes > 0
     assert len(_pieces([("g", log.gyro, 0)] * 6, 4, 12)) == 1  # 120,000 samples: not worth a copy
     monkeypatch.setattr(forked, "MIN_SAMPLES", 0)
     work = [("g", log.gyro, 0)] * 6
@@ -157,7 +171,7 @@ def test_channels_in_forked_copies_give_what_one_process_gives(
     ["overlapping", "non-overlapping", "modified", "hadamard", "overlapping-hadamard", "total"],
 )
 def test_a_channel_holds_what_the_copies_budget_counts(estimator: str) -> None:
-    """The bytes a sample that analysis._pieces counts per channel in flight are an upper bound
+    """The bytes a sample that app.channels.pieces counts per channel in flight are an upper bound
     of what the channel's analysis allocates (tracemalloc sees numpy's allocations)."""
     import tracemalloc
 

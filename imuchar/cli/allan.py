@@ -217,7 +217,7 @@ def allan(
     processes = jobs or cpus()
     data = read_log(log, processes=processes, **reader_kwargs(reader))
 
-    from imuchar.analysis import analyse_log
+    from imuchar.app.channels import analyse_log
     from imuchar.render.allan import (
         curves_csv,
         format_table,

@@ -127,12 +127,12 @@ def test_ctrl_c_that_pandas_turns_into_a_parser_error(
 def test_ctrl_c_after_the_read_is_a_plain_interruption(
     logs: dict[str, Path], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import imuchar.analysis
+    import imuchar.app.channels
 
     def analyse_log(*args: Any, **kwargs: Any) -> Any:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(imuchar.analysis, "analyse_log", analyse_log)
+    monkeypatch.setattr(imuchar.app.channels, "analyse_log", analyse_log)
     result = run("allan", logs["mcap"])
     assert result.code == 130 and result.stderr == "imuchar: interrupted\n"
 

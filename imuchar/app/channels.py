@@ -1,0 +1,97 @@
+"""A log's channels analysed in forked copies of this process, within a memory budget.
+
+:func:`analyse_log` is :func:`imuchar.analysis.analyse_log` with its channels run in up to
+``processes`` processes (:mod:`imuchar.app.forked`: Linux, no other thread running; elsewhere
+one after the other).  The results do not depend on it.  An hour at 200 Hz on the 2-core
+test machine took 0.18-0.20 s with 2 against 0.25-0.32 s with 1 (bench/README.md); threads
+were measured slower than one process (the many small steps of the fit and intervals share
+the GIL).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable, Sequence
+from typing import TypeVar
+
+from imuchar.allan.estimators import Estimator
+from imuchar.allan.taus import TauSpec
+from imuchar.analysis import (
+    ChannelAnalysis,
+    ChannelWork,
+    GapPolicy,
+    LogAnalysis,
+    MotionPolicy,
+    OutlierPolicy,
+)
+from imuchar.analysis import analyse_log as analyse_here
+from imuchar.app import forked
+from imuchar.errors import InputError
+from imuchar.fit import Method
+from imuchar.records import ImuLog
+
+T = TypeVar("T")
+
+
+def pieces(work: Sequence[T], processes: int, bytes_per_sample: int, samples: int,
+           log_bytes: int) -> list[list[T]]:  # fmt: skip
+    """``work`` cut into at most ``processes`` runs of channels, as even as they come; one run
+    for a record shorter than :data:`imuchar.app.forked.MIN_SAMPLES`, and fewer where the
+    copies' channels would need more than :data:`imuchar.app.forked.COPY_BUDGET_BYTES` plus a
+    quarter of the log's arrays together.
+
+    The quarter: the long-log memory target is the arrays, half of them again and 200 MB;
+    this process's own channel in flight takes about a quarter of the arrays (16 of the 64
+    bytes of a sample of six channels and its time), which leaves the copies the rest.
+    """
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise InputError(f"processes must be a whole number, at least 1; got {processes!r}")
+    items = list(work)
+    if samples < forked.MIN_SAMPLES:
+        return [items]
+    budget = forked.COPY_BUDGET_BYTES + log_bytes // 4
+    affordable = 1 + budget // max(1, bytes_per_sample * samples)
+    n = max(1, min(processes, len(items), affordable))
+    edges = [k * len(items) // n for k in range(n + 1)]
+    return [items[a:b] for a, b in itertools.pairwise(edges)]
+
+
+def forked_runner(processes: int) -> Callable[[ChannelWork], list[ChannelAnalysis]]:
+    """A channel runner (:data:`imuchar.analysis.ChannelRunner`) on up to ``processes``
+    processes: the first run of channels here, each other in a forked copy."""
+    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
+        raise InputError(f"processes must be a whole number, at least 1; got {processes!r}")
+
+    def run(work: ChannelWork) -> list[ChannelAnalysis]:
+        cut = pieces(work.jobs, processes, work.bytes_per_sample, work.samples, work.log_bytes)
+
+        def piece(jobs: list[Callable[[], ChannelAnalysis]]) -> Callable[[], list[ChannelAnalysis]]:
+            return lambda: [job() for job in jobs]
+
+        done = forked.in_parallel([piece(p) for p in cut])
+        return [channel for part in done for channel in part]
+
+    return run
+
+
+def analyse_log(
+    log: ImuLog,
+    *,
+    processes: int = 1,
+    estimator: Estimator = "overlapping",
+    taus: TauSpec = "octave",
+    method: Method = "lsq",
+    confidence: float = 0.683,
+    gaps: GapPolicy = "segments",
+    outliers: OutlierPolicy = "keep",
+    fit_taus: tuple[float | None, float | None] | None = None,
+    motion: MotionPolicy = "detect",
+    window_s: tuple[float | None, float | None] | None = None,
+) -> LogAnalysis:
+    """:func:`imuchar.analysis.analyse_log` (the same options) with the channels in up to
+    ``processes`` processes."""
+    return analyse_here(
+        log, estimator=estimator, taus=taus, method=method, confidence=confidence, gaps=gaps,
+        outliers=outliers, fit_taus=fit_taus, motion=motion, window_s=window_s,
+        runner=forked_runner(processes),
+    )  # fmt: skip
