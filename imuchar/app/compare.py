@@ -95,7 +95,7 @@ class _Job:
 def _run(job: _Job) -> LogSummary:
     """Read, analyse, write this log's outputs; an ImucharError becomes the summary's error."""
     from imuchar.app.channels import analyse_log
-    from imuchar.io import read_log
+    from imuchar.app.read import read_log
     from imuchar.io.atomic import atomic_output
     from imuchar.render.allan import to_json_text
 

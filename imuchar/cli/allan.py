@@ -209,7 +209,7 @@ def allan(
         _many(paths, options, reader, jobs, out_dir, json_path, csv_path, plot_path)
         return
     log = paths[0]
-    from imuchar.io import read_log
+    from imuchar.app.read import read_log
 
     for path in (json_path, csv_path, kalibr_path):
         check_output(path)

@@ -21,10 +21,11 @@ def _mb(n: int) -> str:
 def info(log: str, time_source: str | None) -> None:
     """Topics (or columns) of LOG with types, counts, rates and duration, and the timing
     problems of each IMU topic: gaps with their lengths, duplicated and out-of-order stamps."""
+    from imuchar.app.read import parts
     from imuchar.cli.options import cpus
     from imuchar.io.info import describe_log
 
-    found = describe_log(log, time=time_source, processes=cpus())  # type: ignore[arg-type]
+    found = describe_log(log, time=time_source, parts=parts(cpus()))  # type: ignore[arg-type]
     click.echo(f"{found.path}: {found.description}, {_mb(found.size_bytes)}, "
                f"{len(found.topics)} topic(s)")  # fmt: skip
     rows = [("topic", "type", "messages", "rate Hz", "duration s")]

@@ -43,7 +43,7 @@ def spectra_of(
     log: str, reader: dict[str, Any], segment_length: int | None, flatness: float, allan: bool
 ) -> LogSpectra:
     """Read LOG with the reader options and make its spectra (and Allan analysis)."""
-    from imuchar.io import read_log
+    from imuchar.app.read import read_log
     from imuchar.spectra import log_spectra
 
     data = read_log(log, processes=cpus(), **reader_kwargs(reader))

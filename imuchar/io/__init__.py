@@ -101,7 +101,7 @@ TABLE_OPTIONS = frozenset(
 #: Options of the MCAP and ROS bag readers.
 MESSAGE_OPTIONS = frozenset(
     {"topic", "gyro_topic", "accel_topic", "time", "progress", "gyro_unit", "accel_unit", "sensor",
-     "processes", "gyro_scale", "accel_scale"}
+     "parts", "gyro_scale", "accel_scale"}
 )  # fmt: skip
 _OPTION_NAME = {"rate_hz": "--rate", "time": "--time", "progress": "progress"}
 
@@ -234,7 +234,8 @@ def read_log(path: str | os.PathLike[str], *, format: str | None = None, **optio
         ``rate_hz``, ``time_unit`` (see :func:`imuchar.io.csv_reader.read_csv`); for ROS and
         MCAP logs, ``topic``, ``gyro_topic``, ``accel_topic``, ``time``, ``gyro_unit``,
         ``accel_unit``, ``gyro_scale``, ``accel_scale``, ``sensor``, ``progress`` and
-        ``processes`` (see :func:`imuchar.io.bags.read_container`).
+        ``parts`` (see :func:`imuchar.io.bags.read_container`;
+        :func:`imuchar.app.read.read_log` reads on every CPU, with a bar).
 
     Returns
     -------
@@ -265,7 +266,7 @@ def read_log(path: str | os.PathLike[str], *, format: str | None = None, **optio
             continue
         if key not in TABLE_OPTIONS | MESSAGE_OPTIONS:
             raise InputError(f"read_log: unknown option {key!r}")
-        if key in ("progress", "processes"):  # a table is read in one process, without a bar
+        if key in ("progress", "parts"):  # a table is read in one process, without a bar
             continue
         flag = _OPTION_NAME.get(key, "--" + key.replace("_", "-"))
         kind = "ROS and MCAP logs" if key in MESSAGE_OPTIONS else "CSV and Parquet logs"

@@ -8,7 +8,6 @@ Topic choice, time stamps and the checks on them live here, shared by every cont
 from __future__ import annotations
 
 import functools
-import sys
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -16,19 +15,26 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.app import forked
 from imuchar.errors import ImucharError, InputError, LogError, ReadInterrupted
 from imuchar.io.columns import ABSURD_VALUE
 from imuchar.io.files import watch_interrupts
 from imuchar.io.memory import check_memory
-from imuchar.io.messages import IMU, IMU_TYPES, VECTOR3_STAMPED, Container, TopicInfo
+from imuchar.io.messages import (
+    IMU,
+    IMU_TYPES,
+    VECTOR3_STAMPED,
+    Container,
+    Parallel,
+    Parts,
+    Progress,
+    ProgressFactory,
+    TopicInfo,
+)
 from imuchar.io.scales import require_scale, require_sensor_unit
 from imuchar.io.timing import analyse_time_ns, timing_warnings
 from imuchar.records import SENSORS, ImuLog, LogSource, Sensor, SensorSeries
 
 TimeSource = Literal["header", "log"]
-#: Seconds a read may take before a progress bar appears (on a terminal only).
-PROGRESS_DELAY_S = 2.0
 
 
 @dataclass(frozen=True)
@@ -124,12 +130,12 @@ class _Growing:
     """
 
     def __init__(
-        self, expected: int, n_sensors: int, time: TimeSource, *, shared: bool = False
+        self, expected: int, n_sensors: int, time: TimeSource, *, shared: Parallel | None = None
     ) -> None:
-        # shared: exactly ``expected`` rows in memory shared with forked copies (each fills
-        # its part of the file into a slot of them); else at least 1024, grown as needed
+        # shared: exactly ``expected`` rows in memory shared with the parts' runner (each part
+        # fills its share of the file into a slot of them); else at least 1024, grown as needed
         n = max(expected, 1) if shared else max(expected, 1024)
-        empty = forked.shared_empty if shared else np.empty
+        empty: Any = shared.shared_empty if shared is not None else np.empty
         self.stamp: npt.NDArray[np.int64] | None = empty(n, np.int64) if time == "header" else None
         self.log: npt.NDArray[np.int64] | None = empty(n, np.int64)
         # one (n, 3) array per sensor: the series take them as they are, without a copy
@@ -168,32 +174,24 @@ class _Growing:
 
 
 class _Progress:
-    """A progress callback (bytes read so far): a bar on stderr after PROGRESS_DELAY_S, on a
-    terminal only.  ``position`` is the last one given."""
+    """Where a read is (bytes read so far, ``position``), shown by the display ``factory``
+    makes, if any."""
 
-    def __init__(self, container: Container, enabled: bool) -> None:
+    def __init__(self, container: Container, factory: ProgressFactory | None) -> None:
         self.position = 0
         self.total = container.size_bytes
-        self._bar: Any = None
-        if enabled and sys.stderr.isatty():
-            from tqdm import tqdm
-
-            class Bar(tqdm):  # type: ignore[misc]
-                monitor_interval = 0  # no monitor thread: the read may fork (imuchar.app.forked)
-
-            self._bar = Bar(
-                total=self.total, unit="B", unit_scale=True, delay=PROGRESS_DELAY_S,
-                desc=f"reading {container.path}", file=sys.stderr, leave=False,
-            )  # fmt: skip
+        self._shown: Progress | None = None
+        if factory is not None:
+            self._shown = factory(container.path, self.total)
 
     def __call__(self, position: int) -> None:
         if position <= self.position:
             return
-        if self._bar is not None:
-            self._bar.update(position - self.position)
+        if self._shown is not None:
+            self._shown(position)
             if position >= self.total:
-                self._bar.close()
-                self._bar = None
+                self._shown.close()
+                self._shown = None
         self.position = position
 
 
@@ -230,24 +228,27 @@ def _fill(
 
 
 def _parts(
-    container: Container, processes: int, wanted: tuple[_Wanted, ...]
+    container: Container, parts: Parts | None, wanted: tuple[_Wanted, ...]
 ) -> tuple[Container, ...]:
-    """The parts to read at once: as many as ``processes`` allows, each of at least
-    :data:`imuchar.app.forked.MIN_SAMPLES` messages (with about equal shares of the messages
-    asked for: :meth:`~imuchar.io.messages.Container.split`).
+    """The parts to read at once: as many as ``parts.count`` allows, each of at least the
+    runner's ``MIN_SAMPLES`` messages (with about equal shares of the messages asked for:
+    :meth:`~imuchar.io.messages.Container.split`).
 
     No memory budget: every part is decoded into its slot of the same arrays, in memory shared
     with the copies, so a copy holds only its chunk buffers.
     """
-    if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
-        raise InputError(f"processes must be a whole number, at least 1; got {processes!r}")
+    if parts is None:
+        return (container,)
+    count = parts.count
+    if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+        raise InputError(f"parts must be a whole number, at least 1; got {count!r}")
     fewest = min(w.topic.count for w in wanted)  # -1 where the index does not say
-    n = min(processes, fewest // max(1, forked.MIN_SAMPLES))
+    n = min(count, fewest // max(1, parts.runner.MIN_SAMPLES))
     split = getattr(container, "split", None)
     if n < 2 or split is None:
         return (container,)
-    parts: tuple[Container, ...] = split(n, [w.topic.topic for w in wanted])
-    return parts
+    cut: tuple[Container, ...] = split(n, [w.topic.topic for w in wanted])
+    return cut
 
 
 _Filled = dict[str, tuple[int, bool, bool]]  # topic: messages, grown, log times let go
@@ -266,8 +267,9 @@ def _fill_in_parts(
     log_times: bool,
     advance: _Progress,
     interrupted: Callable[[], bool],
+    runner: Parallel,
 ) -> None:
-    """:func:`_fill`, the first part here and the others in forked copies at the same time.
+    """:func:`_fill`, the first part here and the others by ``runner`` at the same time.
 
     Every part is decoded into its slot of one set of arrays in shared memory (its place from
     the counts the index gives each part), so nothing comes back but how many messages went
@@ -279,7 +281,7 @@ def _fill_in_parts(
     counts = [{t.topic: t.count for t in part.topics()} for part in parts]
     if all(c.get(name, -1) >= 0 for c in counts for name in infos):
         whole = {
-            name: _Growing(sum(c[name] for c in counts), len(w.sensors), time, shared=True)
+            name: _Growing(sum(c[name] for c in counts), len(w.sensors), time, shared=runner)
             for name, w in infos.items()
         }
         starts = {name: np.cumsum([0] + [c[name] for c in counts]).tolist() for name in infos}
@@ -303,7 +305,7 @@ def _fill_in_parts(
             return read
 
         try:
-            done = forked.in_parallel([first, *(later(k) for k in range(1, len(parts)))])
+            done = runner.in_parallel([first, *(later(k) for k in range(1, len(parts)))])
         except ImucharError:
             if interrupted():
                 raise
@@ -335,11 +337,11 @@ def read_container(
     gyro_topic: str | None = None,
     accel_topic: str | None = None,
     time: TimeSource = "header",
-    progress: bool = False,
+    progress: ProgressFactory | None = None,
     gyro_unit: str | None = None,
     accel_unit: str | None = None,
     sensor: Sensor | None = None,
-    processes: int = 1,
+    parts: Parts | None = None,
     gyro_scale: float | None = None,
     accel_scale: float | None = None,
 ) -> ImuLog:
@@ -357,9 +359,9 @@ def read_container(
     time : {"header", "log"}
         Time stamps from ``header.stamp`` (default) or the log (receive) time.  Header stamps
         that are all zero fall back to log time, with a warning.
-    progress : bool
-        Show a progress bar on stderr if the read takes longer than about two seconds and
-        stderr is a terminal.
+    progress : callable, optional
+        What shows the read's progress (:data:`imuchar.io.messages.ProgressFactory`;
+        :func:`imuchar.app.progress.bar` draws a bar on a terminal).
     gyro_unit, accel_unit : str, optional
         What the messages really hold, when a driver breaks the ROS convention (rad/s,
         m/s^2): ``"deg/s"``, ``"g"``, or any unit of the sensor's dimension that pint reads
@@ -368,12 +370,12 @@ def read_container(
         Factor applied to the raw values before the unit (raw counts times the unit per count).
     sensor : {"gyro", "accel"}, optional
         Read only this sensor (half the memory of a long log).
-    processes : int
-        Read the file in up to this many parts at once, each but the first in a forked copy of
-        this process (:mod:`imuchar.app.forked`), where the container can be cut
-        (:meth:`~imuchar.io.messages.Container.split`: an MCAP file with its summary) and the
-        copies' arrays fit :data:`imuchar.app.forked.COPY_BUDGET_BYTES`.  The log is the same
-        whatever it is.
+    parts : Parts, optional
+        Read the file in up to ``parts.count`` parts at once, each but the first run by
+        ``parts.runner`` (:func:`imuchar.app.read.read_log` passes the forked copies of
+        :mod:`imuchar.app.forked`), where the container can be cut
+        (:meth:`~imuchar.io.messages.Container.split`: an MCAP file with its summary).  The log
+        is the same whatever it is; without it the file is read here in one piece.
 
     Raises
     ------
@@ -384,7 +386,7 @@ def read_container(
     read = functools.partial(
         _read_container, container, topic=topic, gyro_topic=gyro_topic,
         accel_topic=accel_topic, time=time, progress=progress, gyro_unit=gyro_unit,
-        accel_unit=accel_unit, sensor=sensor, processes=processes,
+        accel_unit=accel_unit, sensor=sensor, parts=parts,
         scales=_scales(container.path, gyro_unit, accel_unit, gyro_scale, accel_scale),
     )  # fmt: skip
     if time == "header" and container.skips_log_times:
@@ -406,11 +408,11 @@ def _read_container(
     gyro_topic: str | None,
     accel_topic: str | None,
     time: TimeSource,
-    progress: bool,
+    progress: ProgressFactory | None,
     gyro_unit: str | None,
     accel_unit: str | None,
     sensor: Sensor | None,
-    processes: int,
+    parts: Parts | None,
     log_times: bool,
     scales: dict[Sensor, float] | None = None,
 ) -> ImuLog:
@@ -433,15 +435,18 @@ def _read_container(
         axes = sum(3 * len(w.sensors) for w in wanted)
         check_memory(path, max(counts), axes, one_sensor=sensor is not None)
     store = {name: _Growing(w.topic.count, len(w.sensors), time) for name, w in infos.items()}
-    parts = _parts(container, processes, wanted)
+    cut = _parts(container, parts, wanted)
     advance = _Progress(container, progress)
     watch = watch_interrupts()
     interrupted = watch.__enter__()
     try:
-        if len(parts) == 1:
+        if len(cut) == 1 or parts is None:
             _fill(container, infos, store, log_times, advance)
         else:
-            _fill_in_parts(container, parts, infos, store, time, log_times, advance, interrupted)
+            _fill_in_parts(
+                container, cut, infos, store, time, log_times, advance, interrupted,
+                parts.runner,
+            )  # fmt: skip
         if interrupted():  # a library turned Ctrl-C into an error of its own, then a warning
             raise KeyboardInterrupt
     except (KeyboardInterrupt, Exception) as exc:

@@ -11,7 +11,7 @@ import numpy as np
 
 from imuchar.arrays import output_step
 from imuchar.errors import ImucharError
-from imuchar.io.messages import IMU, IMU_TYPES, TopicInfo
+from imuchar.io.messages import IMU, IMU_TYPES, Parts, TopicInfo
 from imuchar.records import SensorSeries, Timing
 
 
@@ -81,7 +81,7 @@ def describe_log(
     path: str | os.PathLike[str],
     *,
     time: Literal["header", "log"] | None = None,
-    processes: int = 1,
+    parts: Parts | None = None,
 ) -> LogInfo:
     """Topics, counts, rates and timing problems of a log, for ``imuchar info``.
 
@@ -91,8 +91,8 @@ def describe_log(
         Any log :func:`imuchar.read_log` reads.
     time : {"header", "log"}, optional
         For message logs: which stamps to check (default header.stamp).
-    processes : int
-        For message logs: read each IMU topic in up to this many parts at once (see
+    parts : Parts, optional
+        For message logs: read each IMU topic in parts at once (see
         :func:`imuchar.io.bags.read_container`).
 
     Raises
@@ -132,11 +132,9 @@ def describe_log(
         source: Literal["header", "log"] = time or "header"
         try:
             if info.msgtype == IMU:
-                log = read_container(container, topic=info.topic, time=source, processes=processes)
+                log = read_container(container, topic=info.topic, time=source, parts=parts)
             else:
-                log = read_container(
-                    container, gyro_topic=info.topic, time=source, processes=processes
-                )
+                log = read_container(container, gyro_topic=info.topic, time=source, parts=parts)
         except ImucharError as exc:
             reports_list.append(TopicReport(info, problem=str(exc)))
             continue

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
-from collections.abc import Collection, Iterator, Sequence
+from collections.abc import Callable, Collection, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol, TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -32,6 +32,39 @@ def normalise_type(name: str) -> str:
     if len(parts) == 2:
         return f"{parts[0]}/msg/{parts[1]}"
     return name.strip()
+
+
+_T = TypeVar("_T")
+
+
+class Parallel(Protocol):
+    """What runs the parts of a read at once (:mod:`imuchar.app.forked` is one): pieces of
+    work run together, results in order, and arrays in memory they all share."""
+
+    MIN_SAMPLES: int
+
+    def in_parallel(self, pieces: Sequence[Callable[[], _T]]) -> list[_T]: ...
+
+    def shared_empty(self, shape: Any, dtype: Any) -> npt.NDArray[Any]: ...
+
+
+@dataclass(frozen=True)
+class Parts:
+    """Read a file in up to ``count`` parts at once, run by ``runner``."""
+
+    count: int
+    runner: Parallel
+
+
+#: A progress display for a read: given the file and its size in bytes, a callback that takes
+#: the bytes read so far, and ``close()`` at the end (``imuchar.app.progress`` has a bar).
+class Progress(Protocol):
+    def __call__(self, position: int) -> None: ...
+
+    def close(self) -> None: ...
+
+
+ProgressFactory = Callable[[str, int], Progress]
 
 
 @dataclass(frozen=True)

@@ -167,11 +167,11 @@ def test_jobs_is_the_processes_of_one_log_and_the_logs_at_once_of_several(
     log_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import imuchar.app.channels
+    import imuchar.app.read
     import imuchar.cli.allan
-    import imuchar.io
 
     seen: list[tuple[str, int]] = []
-    real_read, real_analyse = imuchar.io.read_log, imuchar.app.channels.analyse_log
+    real_read, real_analyse = imuchar.app.read.read_log, imuchar.app.channels.analyse_log
 
     def read_log(path: object, **kw: object) -> object:
         seen.append(("read", int(kw["processes"])))  # type: ignore[call-overload]
@@ -181,7 +181,7 @@ def test_jobs_is_the_processes_of_one_log_and_the_logs_at_once_of_several(
         seen.append(("analyse", int(kw["processes"])))  # type: ignore[call-overload]
         return real_analyse(log, **kw)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(imuchar.io, "read_log", read_log)
+    monkeypatch.setattr(imuchar.app.read, "read_log", read_log)
     monkeypatch.setattr(imuchar.app.channels, "analyse_log", analyse_log)
     monkeypatch.setattr(imuchar.cli.allan, "cpus", lambda: 5)
     for args, each in (([], 5), (["--jobs", "1"], 1), (["--jobs", "3"], 3)):

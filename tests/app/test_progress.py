@@ -7,7 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from imuchar.io import bags, read_log, write_log
+from imuchar.app import progress as bags
+from imuchar.app.read import read_log
+from imuchar.io import write_log
 from imuchar.simulate import NoiseModel, simulate
 
 

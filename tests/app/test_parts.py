@@ -12,8 +12,9 @@ import pytest
 from mcap.reader import make_reader
 
 from imuchar.app import forked
+from imuchar.app.read import read_log
 from imuchar.errors import LogError
-from imuchar.io import read_log, write_log
+from imuchar.io import write_log
 from imuchar.io.mcap import McapContainer
 from imuchar.records import ImuLog, SensorSeries
 from imuchar.simulate import NoiseModel, simulate
