@@ -6,9 +6,21 @@ The front door.  Names are loaded on first use so that ``imuchar --help`` stays 
 from __future__ import annotations
 
 import importlib
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0.dev0"
+
+if TYPE_CHECKING:  # what a user's type checker sees; at run time each loads on first use
+    from imuchar.allan.deviation import AllanDeviation, allan_deviation
+    from imuchar.allan.taus import tau_grid
+    from imuchar.analysis import analyse_log
+    from imuchar.app.compare import analyse_logs
+    from imuchar.drift.predict import DriftPrediction, predict_drift
+    from imuchar.errors import ImucharError
+    from imuchar.fit import NoiseFit, NoiseTerm, fit_noise
+    from imuchar.io import read_log
+    from imuchar.records import ImuLog, SensorSeries
+    from imuchar.simulate import NoiseModel, simulate
 
 _PUBLIC = {
     "allan_deviation": "imuchar.allan.deviation",
@@ -29,7 +41,25 @@ _PUBLIC = {
     "analyse_logs": "imuchar.app.compare",
 }
 
-__all__ = ["__version__", *sorted(_PUBLIC)]
+__all__ = [
+    "AllanDeviation",
+    "DriftPrediction",
+    "ImuLog",
+    "ImucharError",
+    "NoiseFit",
+    "NoiseModel",
+    "NoiseTerm",
+    "SensorSeries",
+    "__version__",
+    "allan_deviation",
+    "analyse_log",
+    "analyse_logs",
+    "fit_noise",
+    "predict_drift",
+    "read_log",
+    "simulate",
+    "tau_grid",
+]
 
 
 def __getattr__(name: str) -> Any:

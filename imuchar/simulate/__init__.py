@@ -14,6 +14,11 @@ beside a generated file.
 
 from __future__ import annotations
 
+import sys
+import types
+from typing import Any
+
+from imuchar.records import ImuLog
 from imuchar.simulate.core import simulate, truth
 from imuchar.simulate.departures import (
     Departures,
@@ -65,3 +70,19 @@ __all__ = [
     "simulate",
     "truth",
 ]
+
+
+class _CallableModule(types.ModuleType):
+    """This package, callable as its :func:`simulate`.
+
+    The front door offers ``imuchar.simulate`` as the function, but once this package is
+    imported (by ``from imuchar.simulate import NoiseModel``, say) Python sets the attribute
+    ``imuchar.simulate`` to the package itself; calling the package calls the function, so
+    ``imuchar.simulate(...)`` works whichever of the two the name holds.
+    """
+
+    def __call__(self, *args: Any, **kwargs: Any) -> ImuLog:
+        return simulate(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule
