@@ -8,7 +8,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0.dev0"
+from imuchar.version import __version__
 
 if TYPE_CHECKING:  # what a user's type checker sees; at run time each loads on first use
     from imuchar.allan.deviation import AllanDeviation, allan_deviation

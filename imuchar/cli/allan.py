@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -18,29 +18,37 @@ from imuchar.cli.options import (
 from imuchar.cli.reader_options import reader_kwargs, reader_options
 from imuchar.errors import InputError, RecordTooShortError
 
+if TYPE_CHECKING:  # numpy stays out of `imuchar --help`
+    from imuchar.allan.taus import TauSpec
 
-def parse_taus(text: str) -> Any:
-    """``octave``, ``decade``, ``all``, an integer (points per decade) or taus in s."""
+
+def parse_taus(text: str) -> TauSpec:
+    """``octave``, ``decade``, ``all``, an integer (points per decade) or taus in s; a text
+    that is none of them is a usage error (exit 2)."""
     text = text.strip()
     if text in ("octave", "decade", "all"):
-        return text
+        return text  # type: ignore[return-value]
     if text.isdigit():
         if int(text) < 1:
-            raise InputError(
-                f"--taus {text}: a grid needs at least 1 point per decade; use octave, decade, "
-                "all, a number of points per decade such as 10, or taus in seconds"
+            raise click.BadParameter(
+                f"{text}: a grid needs at least 1 point per decade; use octave, decade, all, a "
+                "number of points per decade such as 10, or taus in seconds",
+                param_hint="--taus",
             )
         return int(text)
     try:
         # "10s" (or "10 s", "1s,10s") is a tau in seconds; a bare integer is points a decade
         values = [float(v.strip().removesuffix("s")) for v in text.split(",") if v.strip()]
     except ValueError:
-        raise InputError(
-            f"--taus {text!r} is not a grid; use octave, decade, all, a number of points per "
-            "decade, or comma-separated taus in seconds such as 0.1,1,10"
+        raise click.BadParameter(
+            f"{text!r} is not a grid; use octave, decade, all, a number of points per decade, "
+            "or comma-separated taus in seconds such as 0.1,1,10",
+            param_hint="--taus",
         ) from None
     if not values or any(v <= 0 for v in values):
-        raise InputError(f"--taus {text!r}: taus must be positive seconds, such as 0.1,1,10")
+        raise click.BadParameter(
+            f"{text!r}: taus must be positive seconds, such as 0.1,1,10", param_hint="--taus"
+        )
     return values
 
 
@@ -195,7 +203,7 @@ def allan(
     paths = expand_logs(logs)
     outputs = {"--json": json_path, "--csv": csv_path, "--plot": plot_path}
     check_outputs(paths, {**outputs, "--kalibr": kalibr_path})
-    options = {
+    options: dict[str, Any] = {
         "estimator": estimator, "taus": parse_taus(taus_text), "method": method,
         "confidence": confidence, "gaps": gaps, "outliers": outliers, "fit_taus": fit_taus,
         "motion": motion, "window_s": window_s,

@@ -7,8 +7,6 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from imuchar.errors import InputError
-
 F = TypeVar("F", bound=Callable[..., Any])
 
 
@@ -17,16 +15,18 @@ def _columns(text: str | None, option: str) -> tuple[str, ...] | None:
         return None
     names = tuple(c.strip() for c in text.split(","))
     if not 1 <= len(names) <= 3 or not all(names):
-        raise InputError(
-            f"{option} {text!r}: give one to three column names, such as gx,gy,gz (or gz alone "
-            "for a single-axis log)"
+        raise click.BadParameter(
+            f"{text!r}: give one to three column names, such as gx,gy,gz (or gz alone for a "
+            "single-axis log)",
+            param_hint=option,
         )
     seen = [n.lower() for n in names]
     for name in names:
         if seen.count(name.lower()) > 1:
-            raise InputError(
-                f"{option} {text!r} names the column {name!r} more than once; give each axis its "
-                f"own column, such as gx,gy,gz, or {option} {name} for a log of that one axis"
+            raise click.BadParameter(
+                f"{text!r} names the column {name!r} more than once; give each axis its own "
+                f"column, such as gx,gy,gz, or {option} {name} for a log of that one axis",
+                param_hint=option,
             )
     return names
 

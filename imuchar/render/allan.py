@@ -12,7 +12,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from imuchar import __version__
 from imuchar.allan.names import TITLES
 from imuchar.analysis import ChannelAnalysis, LogAnalysis
 from imuchar.errors import InputError
@@ -20,6 +19,7 @@ from imuchar.fit import TERM_NAMES
 from imuchar.records import SENSORS, Sensor, SensorSeries
 from imuchar.render.kalibr import KALIBR_KEYS, KalibrEntry, format_kalibr
 from imuchar.units import DATASHEET, SI_LABEL, TERM_TITLES
+from imuchar.version import __version__
 
 SCHEMA = "imuchar.allan/1"
 

@@ -52,7 +52,7 @@ def comparison_table(comparison: Comparison) -> str:
 
 def comparison_json(comparison: Comparison) -> str:
     """The ``imuchar.allan-compare/1`` document (SI, ``null`` = not resolved)."""
-    from imuchar import __version__
+    from imuchar.version import __version__
 
     def num(v: float | None) -> float | None:
         return None if v is None or not math.isfinite(v) else float(v)

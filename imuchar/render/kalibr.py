@@ -12,11 +12,11 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from imuchar import __version__
 from imuchar.errors import InputError
 from imuchar.records import Sensor
 from imuchar.spec.model import ImuSpec
 from imuchar.units import SI_LABEL
+from imuchar.version import __version__
 
 #: The imu.yaml key of each (sensor, term), in the file's order.
 KALIBR_KEYS: dict[tuple[Sensor, str], str] = {

@@ -6,10 +6,10 @@ import json
 import math
 from typing import Any
 
-from imuchar import __version__
 from imuchar.psd import NoiseSpectrum
 from imuchar.spec.conversions import plateau_units
 from imuchar.spectra import LogSpectra
+from imuchar.version import __version__
 
 SCHEMA = "imuchar.psd/1"
 

@@ -63,6 +63,17 @@ def assert_error(result: Result, path: Path | str, *phrases: str) -> str:
     return line
 
 
+def assert_usage(result: Result, option: str, *phrases: str) -> str:
+    """Exit 2 (a usage error, click's message), nothing on stdout, no traceback; stderr names
+    ``option`` and holds every phrase.  Returns stderr."""
+    assert result.code == 2, (result.code, result.stderr)
+    assert "Traceback" not in result.stderr + result.stdout and result.stdout == ""
+    assert option in result.stderr, result.stderr
+    for phrase in phrases:
+        assert phrase in result.stderr, (phrase, result.stderr)
+    return result.stderr
+
+
 def assert_warned(result: Result, *phrases: str) -> list[str]:
     """Exit 0, no traceback, and a warning line holding each phrase.  Returns the warnings."""
     assert result.code == 0, (result.code, result.stderr)

@@ -9,7 +9,14 @@ from typing import Any
 
 import pytest
 
-from tests.badinput.helpers import assert_error, assert_warned, run, still_log, write_format
+from tests.badinput.helpers import (
+    assert_error,
+    assert_usage,
+    assert_warned,
+    run,
+    still_log,
+    write_format,
+)
 
 
 @pytest.fixture(scope="module")
@@ -33,13 +40,6 @@ CONFLICTS = [
     ("mcap", ["--time-column", "t"], "log.mcap", "--time-column applies to CSV and Parquet"),
     ("mcap", ["--rate", "100"], "log.mcap", "--rate applies to CSV and Parquet logs"),
     ("csv", ["--time", "log"], "log.csv", "--time applies to ROS and MCAP logs"),
-    ("csv", ["--gyro-columns", "gx,gy,gz,gx"], "--gyro-columns", "give one to three column names"),
-    (
-        "csv",
-        ["--gyro-columns", "gyro_x,gyro_x,gyro_x"],
-        "--gyro-columns",
-        "names the column 'gyro_x' more than once; give each axis its own column",
-    ),
     ("gyro", ["--kalibr", "{tmp}/imu.yaml"], "gyro_only", "has no accel samples"),
     ("gyro", ["--sensor", "accel"], "gyro_only", "has no accel samples"),
 ]
@@ -55,6 +55,28 @@ def test_conflicting_options(
     assert list(tmp_path.iterdir()) == []  # refused before any output
 
 
+USAGE = [
+    (["--gyro-columns", "gx,gy,gz,gx"], "--gyro-columns", "give one to three column names"),
+    (
+        ["--gyro-columns", "gyro_x,gyro_x,gyro_x"],
+        "--gyro-columns",
+        "names the column 'gyro_x' more than once; give each axis its own column",
+    ),
+    (["--taus", "0"], "--taus", "needs at least 1 point per decade"),
+    (["--taus", "-1,2"], "--taus", "taus must be positive"),
+    (["--taus", "fast"], "--taus", "is not a grid", "octave, decade, all"),
+]
+
+
+@pytest.mark.parametrize(("options", "option", "phrases"),
+                         [(u[0], u[1], u[2:]) for u in USAGE],
+                         ids=[" ".join(u[0]) for u in USAGE])  # fmt: skip
+def test_option_text_that_cannot_be_read_is_a_usage_error(
+    tmp_path: Path, logs: dict[str, Path], options: list[str], option: str, phrases: tuple[str, ...]
+) -> None:
+    assert_usage(run("allan", logs["csv"], *options), option, *phrases)
+
+
 # --- tau grids ----------------------------------------------------------------------------------
 
 
@@ -63,17 +85,13 @@ def test_conflicting_options(
     [
         ("1000,2000", ("none of the taus 1000, 2000 s fits", "0.01..30 s")),
         ("0.0001", ("none of the taus 0.0001 s fits",)),
-        ("0", ("needs at least 1 point per decade",)),
-        ("-1,2", ("taus must be positive",)),
-        ("fast", ("is not a grid", "octave, decade, all")),
     ],
-    ids=["beyond-the-record", "below-one-sample", "zero-points", "negative", "a-word"],
+    ids=["beyond-the-record", "below-one-sample"],
 )
 def test_a_tau_grid_outside_the_data(
     logs: dict[str, Path], taus: str, phrases: tuple[str, ...]
 ) -> None:
-    line = assert_error(run("allan", logs["csv"], "--taus", taus), "--taus" if taus in
-                        ("0", "-1,2", "fast") else "taus", *phrases)  # fmt: skip
+    line = assert_error(run("allan", logs["csv"], "--taus", taus), "taus", *phrases)
     assert "Traceback" not in line
 
 

@@ -98,11 +98,8 @@ def test_explicit_taus_and_slopes(log_path: Path, tmp_path: Path) -> None:
     ("args", "message"),
     [
         (["allan", "missing.csv"], "missing.csv"),
-        (["allan", "{log}", "--taus", "weekly"], "--taus 'weekly'"),
         (["allan", "{log}", "--plot", "{tmp}/a.jpg"], "unknown format .jpg"),
         (["allan", "{log}", "--json", "{tmp}/no/such/dir/a.json"], "does not exist"),
-        (["allan", "{log}", "--gyro-columns", "a,b,c,d"], "one to three column names"),
-        (["allan", "{log}", "--gyro-columns", "gyro_x,gyro_x,gyro_x"], "more than once"),
     ],
 )
 def test_bad_input_is_one_line_and_exit_1(
@@ -114,6 +111,21 @@ def test_bad_input_is_one_line_and_exit_1(
     lines = stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("imuchar: error:"), stderr
     assert message in lines[0]
+    assert "Traceback" not in stderr and stdout == ""
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--taus", "weekly"], "'weekly' is not a grid"),
+        (["--taus", "0"], "at least 1 point per decade"),
+        (["--gyro-columns", "a,b,c,d"], "one to three column names"),
+        (["--gyro-columns", "gyro_x,gyro_x,gyro_x"], "more than once"),
+    ],
+)
+def test_a_bad_option_text_is_a_usage_error(args: list[str], message: str, log_path: Path) -> None:
+    code, stdout, stderr = run("allan", str(log_path), *args)
+    assert code == 2 and args[0] in stderr and message in stderr, stderr
     assert "Traceback" not in stderr and stdout == ""
 
 
