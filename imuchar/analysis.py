@@ -328,17 +328,7 @@ def analyse_log(
     if motion not in ("detect", "ignore"):
         raise InputError(f"unknown motion handling {motion!r}; use detect or ignore")
     stillness = find_motion(log) if motion == "detect" else None
-    pieces: dict[str, list[tuple[int, int]] | None] = {}
-    chosen = stillness
-    if stillness is not None and stillness.moved and gaps == "longest":
-        # the longest stretch without a move or a gap of any sensor, by time: the same for
-        # every sensor and for the warning
-        longest = max(_cut_at_gaps(stillness.still_s, log), key=lambda p: p[1] - p[0])
-        chosen = replace(stillness, still_s=(longest,))
-    for series in log.sensors:
-        pieces[series.sensor] = None
-        if chosen is not None and chosen.moved:
-            pieces[series.sensor] = still_pieces(series, chosen) or None
+    chosen, pieces = _still_plan(log, stillness, gaps)
 
     def one(job: _Job) -> ChannelAnalysis:
         return analyse_channel(
@@ -358,7 +348,38 @@ def analyse_log(
             sum(a.nbytes for a in held.values()),
         )
     )
-    warnings += [ch.clipping for ch in channels if ch.clipping]
+    channels = [_psd_bound(ch) for ch in channels]
+    warnings += _channel_warnings(log, channels, gaps, stillness, chosen)
+    return LogAnalysis(log, tuple(channels), estimator, method, tuple(warnings), gaps, stillness)
+
+
+def _still_plan(
+    log: ImuLog, stillness: Stillness | None, gaps: GapPolicy
+) -> tuple[Stillness | None, dict[str, list[tuple[int, int]] | None]]:
+    """The still stretches analysed (all, or with ``gaps="longest"`` the longest without a
+    move or a gap of any sensor, by time: the same for every sensor and for the warning), and
+    each sensor's index ranges in them (None where the IMU did not move)."""
+    chosen = stillness
+    if stillness is not None and stillness.moved and gaps == "longest":
+        longest = max(_cut_at_gaps(stillness.still_s, log), key=lambda p: p[1] - p[0])
+        chosen = replace(stillness, still_s=(longest,))
+    pieces: dict[str, list[tuple[int, int]] | None] = {}
+    for series in log.sensors:
+        pieces[series.sensor] = None
+        if chosen is not None and chosen.moved:
+            pieces[series.sensor] = still_pieces(series, chosen) or None
+    return chosen, pieces
+
+
+def _channel_warnings(
+    log: ImuLog,
+    channels: list[ChannelAnalysis],
+    gaps: GapPolicy,
+    stillness: Stillness | None,
+    chosen: Stillness | None,
+) -> list[str]:
+    """What the channels' analyses found, as the analysis's warnings, in their order."""
+    warnings: list[str] = [ch.clipping for ch in channels if ch.clipping]
     for ch in channels:
         rate = ch.curve.rate_hz
         line = None if ch.spikes is None else spike_warning(ch.spikes, rate, ch.spikes_removed)
@@ -398,7 +419,6 @@ def analyse_log(
         warnings.append(f"taus {shown} s do not fit the record and were dropped")
     if stillness is not None and stillness.moved:
         warnings.append(motion_warning(stillness, gaps, chosen))
-    channels = [_psd_bound(ch) for ch in channels]
     warnings += fit_warnings(channels)
     warnings += departure_warnings(channels)
     for sensor in SENSORS:
@@ -410,7 +430,7 @@ def analyse_log(
                 if "constant" in (reason or ""):
                     continue  # said above
                 warnings.append(f"{term} not resolved on {', '.join(missing)}: {reason}")
-    return LogAnalysis(log, tuple(channels), estimator, method, tuple(warnings), gaps, stillness)
+    return warnings
 
 
 def _cut_at_gaps(

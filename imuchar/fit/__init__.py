@@ -1,7 +1,8 @@
 """The noise terms from a curve: the IEEE Std 952 model, its fit range and goodness of fit."""
 
 from imuchar.fit.goodness import FitRange, Goodness
-from imuchar.fit.ieee952 import (
+from imuchar.fit.ieee952 import fit_noise
+from imuchar.fit.model import (
     CORRELATION_INFLATION,
     FITTABLE,
     FLICKER_FLOOR,
@@ -12,7 +13,6 @@ from imuchar.fit.ieee952 import (
     Method,
     NoiseFit,
     NoiseTerm,
-    fit_noise,
 )
 
 __all__ = [

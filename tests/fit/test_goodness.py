@@ -110,7 +110,8 @@ def test_b_is_never_reported_above_the_measured_floor() -> None:
     # The model's value is at least 0.664 B at every tau, so a fitted B whose 0.664 B passes
     # the curve's measured floor (by 25 %, or its upper limit) puts the model above the curve
     # where it is lowest: such a B is not reported, and says why.
-    from imuchar.fit.ieee952 import NoiseTerm, _inconsistent_b
+    from imuchar.fit.ieee952 import _inconsistent_b
+    from imuchar.fit.model import NoiseTerm
 
     tau = 0.01 * 2.0 ** np.arange(18)
     curve = _model(tau, 1e-4, 5e-5, 1e4)
