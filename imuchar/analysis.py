@@ -529,8 +529,11 @@ def departure_warnings(channels: list[ChannelAnalysis]) -> list[str]:
         if dep is None:
             continue
         if ch.fit.tones:
+            # the amplitudes measured in the spectrum (the fit's own, its nuisance terms,
+            # are in the JSON's departures.tones_fitted)
+            modelled = {t.frequency_hz for t in ch.fit.tones}
             lines = ", ".join(f"{t.frequency_hz:.3g} Hz ({t.amplitude:.2g} {ch.unit})"
-                              for t in ch.fit.tones)  # fmt: skip
+                              for t in dep.tones if t.frequency_hz in modelled)  # fmt: skip
             out.append(
                 f"{ch.name}: spectral lines at {lines} (vibration or electrical tones): their "
                 "Allan bumps are modelled in the fit"

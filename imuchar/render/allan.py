@@ -100,6 +100,9 @@ def _departures_json(ch: ChannelAnalysis) -> dict[str, Any] | None:
         "band_limit_hz": _num(d.band_limit_hz),
         "tones": [{"frequency_hz": t.frequency_hz, "amplitude": t.amplitude} for t in d.tones],
         "tones_modelled": [t.frequency_hz for t in ch.fit.tones],
+        "tones_fitted": [
+            {"frequency_hz": t.frequency_hz, "amplitude": t.amplitude} for t in ch.fit.tones
+        ],
         "lsb": _num(d.lsb),
         "warmup": None
         if d.warmup is None
