@@ -426,9 +426,10 @@ def _channel_warnings(
         for term in ("N", "B", "K"):
             missing = [c.name for c in chans if not c.fit[term].resolved]
             if missing:
-                reason = next(c.fit[term].reason for c in chans if c.name == missing[0])
-                if "constant" in (reason or ""):
-                    continue  # said above
+                first = next(c for c in chans if c.name == missing[0])
+                if first.fit[term].unusable and not np.any(first.fit.curve.deviation > 0):
+                    continue  # a constant channel: said above
+                reason = first.fit[term].reason
                 warnings.append(f"{term} not resolved on {', '.join(missing)}: {reason}")
     return warnings
 

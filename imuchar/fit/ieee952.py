@@ -115,7 +115,7 @@ def fit_noise(
     elif result.tau_s.size < 2:
         unusable = f"the curve has a single tau ({result.tau_s[0]:.3g} s); use more taus"
     if unusable is not None:
-        terms = {k: NoiseTerm(k, None, reason=unusable) for k in TERM_NAMES}
+        terms = {k: NoiseTerm(k, None, reason=unusable, unusable=True) for k in TERM_NAMES}
         return NoiseFit(method, terms, floor, floor_tau, result)
     tones = tuple(tones)
     span = _user_span(result, fit_taus)
@@ -195,7 +195,7 @@ def _finish(
             for k, t in terms.items()
         }
     b = terms["B"]
-    if not b.resolved and floor_tau is not None and (b.reason or "").startswith("no "):
+    if not b.resolved and floor_tau is not None and reason_b is None:  # the generic reason
         reason = (
             f"the curve's minimum (at {floor_tau:.3g} s) is where the lines of the other terms "
             "meet, not a flat (bias instability) region of its own"

@@ -80,6 +80,9 @@ class NoiseTerm:
     upper_bound : float or None
         For a term not resolved: the largest value the curve allows (its asymptote line may
         not rise above any point's one-sided 99 % upper limit), SI.
+    unusable : bool
+        Whether the curve could not be fitted at all (a constant channel, a single tau): the
+        reason then says why, and is the same for every term.
     """
 
     name: str
@@ -88,6 +91,7 @@ class NoiseTerm:
     tau_s: float | None = None
     reason: str | None = None
     upper_bound: float | None = None
+    unusable: bool = False
 
     @property
     def resolved(self) -> bool:
