@@ -24,7 +24,7 @@ from imuchar.checks import (
 )
 from imuchar.departures import Departures, find_departures, find_warmup
 from imuchar.errors import InputError
-from imuchar.fit import FITTABLE, Method, NoiseFit, fit_noise
+from imuchar.fit import FITTABLE, METHODS, Method, NoiseFit, fit_noise
 from imuchar.fit.tones import Tone
 from imuchar.motion import Stillness, find_motion, still_pieces, window
 from imuchar.records import SENSORS, ImuLog, Sensor, SensorSeries
@@ -265,26 +265,12 @@ def bytes_per_sample(estimator: Estimator) -> int:
     return _MODIFIED_BYTES_PER_SAMPLE if estimator == "modified" else _CHANNEL_BYTES_PER_SAMPLE
 
 
-def analyse_log(
-    log: ImuLog,
-    *,
-    estimator: Estimator = "overlapping",
-    taus: TauSpec = "octave",
-    method: Method = "lsq",
-    confidence: float = 0.683,
-    gaps: GapPolicy = "segments",
-    outliers: OutlierPolicy = "keep",
-    fit_taus: tuple[float | None, float | None] | None = None,
-    motion: MotionPolicy = "detect",
-    window_s: tuple[float | None, float | None] | None = None,
-    runner: ChannelRunner = run_here,
-) -> LogAnalysis:
-    """Allan curve and IEEE 952 terms of every axis of every sensor in ``log``.
+@dataclass(frozen=True)
+class AnalysisOptions:
+    """How :func:`analyse_log` analyses a log.
 
-    Parameters
+    Attributes
     ----------
-    log : ImuLog
-        From :func:`imuchar.read_log` or :func:`imuchar.simulate`.
     estimator, taus, confidence
         As for :func:`imuchar.allan_deviation`.
     method : {"lsq", "slopes"}
@@ -306,6 +292,44 @@ def analyse_log(
     window_s : (float or None, float or None), optional
         Analyse only the samples between these times after the first sample, s (either end
         open; :func:`imuchar.motion.window`).
+
+    Raises
+    ------
+    InputError
+        A choice that is not one of its own, named by its field.
+    """
+
+    estimator: Estimator = "overlapping"
+    taus: TauSpec = "octave"
+    method: Method = "lsq"
+    confidence: float = 0.683
+    gaps: GapPolicy = "segments"
+    outliers: OutlierPolicy = "keep"
+    fit_taus: tuple[float | None, float | None] | None = None
+    motion: MotionPolicy = "detect"
+    window_s: tuple[float | None, float | None] | None = None
+
+    def __post_init__(self) -> None:
+        choices = {"gaps": GAP_POLICIES, "outliers": ("keep", "remove"),
+                   "motion": ("detect", "ignore"), "method": METHODS}  # fmt: skip
+        for name, allowed in choices.items():
+            value = getattr(self, name)
+            if value not in allowed:
+                raise InputError(f"{name}={value!r} is not one of {', '.join(map(repr, allowed))}")
+
+
+def analyse_log(
+    log: ImuLog, options: AnalysisOptions | None = None, *, runner: ChannelRunner = run_here
+) -> LogAnalysis:
+    """Allan curve and IEEE 952 terms of every axis of every sensor in ``log``.
+
+    Parameters
+    ----------
+    log : ImuLog
+        From :func:`imuchar.read_log` or :func:`imuchar.simulate`.
+    options : AnalysisOptions, optional
+        How (the defaults: the overlapping deviation at octave taus, the lsq fit, gaps pooled
+        as segments, spikes kept, moves found).
     runner : ChannelRunner
         How the channels are run: here, one after the other, by default.
         :func:`imuchar.app.channels.analyse_log` runs them in forked copies of the process;
@@ -315,18 +339,21 @@ def analyse_log(
     -------
     LogAnalysis
     """
-    if gaps not in GAP_POLICIES:
-        raise InputError(f"unknown gap handling {gaps!r}; use one of {', '.join(GAP_POLICIES)}")
-    if outliers not in ("keep", "remove"):
-        raise InputError(f"unknown outlier handling {outliers!r}; use keep or remove")
+    o = AnalysisOptions() if options is None else options
+    estimator, taus, method, confidence = o.estimator, o.taus, o.method, o.confidence
+    gaps, outliers, fit_taus, motion, window_s = (
+        o.gaps,
+        o.outliers,
+        o.fit_taus,
+        o.motion,
+        o.window_s,
+    )
     if window_s is not None:
         log = window(log, *window_s)
     warnings = list(log.warnings)
     warnings += unit_warnings(log)
     work = [(name, series, axis) for series in log.sensors
             for axis, name in enumerate(series.channel_names)]  # fmt: skip
-    if motion not in ("detect", "ignore"):
-        raise InputError(f"unknown motion handling {motion!r}; use detect or ignore")
     stillness = find_motion(log) if motion == "detect" else None
     chosen, pieces = _still_plan(log, stillness, gaps)
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from imuchar import allan_deviation
-from imuchar.analysis import analyse_log
+from imuchar.analysis import AnalysisOptions, analyse_log
 from imuchar.checks import clipping, find_spikes, remove_spikes, robust_sigma, unit_warnings
 from imuchar.io.timing import analyse_time
 from imuchar.records import SensorSeries
@@ -110,7 +110,7 @@ def test_analysis_reports_and_removes_spikes() -> None:
     kept = analyse_log(log)
     line = next(w for w in kept.warnings if w.startswith("gyro_x: 1 single-sample spike"))
     assert "at 10 s after the first sample" in line and "--outliers remove" in line
-    removed = analyse_log(log, outliers="remove")
+    removed = analyse_log(log, AnalysisOptions(outliers="remove"))
     assert removed.channels[0].spikes_removed
     assert removed.channels[0].curve.deviation[0] < kept.channels[0].curve.deviation[0]
     assert not removed.channels[1].spikes_removed

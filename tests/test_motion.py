@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
-from imuchar.analysis import analyse_log
+from imuchar.analysis import AnalysisOptions, analyse_log
 from imuchar.cli.main import cli
 from imuchar.errors import InputError
 from imuchar.io import write_log
@@ -52,7 +52,7 @@ def test_a_moved_record_is_flagged_and_its_still_part_gives_the_truth() -> None:
     log = simulate(200.0, 3600.0, gyro=CONSUMER_GYRO, accel=CONSUMER_ACCEL, seed=1, moves=TURNS)
     moved = analyse_log(log)
     assert any("the IMU was not still: 2 moves" in w for w in moved.warnings)
-    whole = analyse_log(log, motion="ignore")
+    whole = analyse_log(log, AnalysisOptions(motion="ignore"))
     truth = {"gyro": CONSUMER_GYRO.random_walk, "accel": CONSUMER_ACCEL.random_walk}
     for ch in moved.channels:
         n = ch.fit["N"].value
@@ -120,10 +120,17 @@ def test_gaps_longest_with_moves_uses_one_stretch_and_says_which(tmp_path: Path)
     cut = ((table["t"] > 300) & (table["t"] < 320)) | ((table["t"] > 1500) & (table["t"] < 1510))
     gapped = tmp_path / "gapped.parquet"
     table[~cut].to_parquet(gapped)
-    analysis = analyse_log(read_log(gapped), gaps="longest")
+    analysis = analyse_log(read_log(gapped), AnalysisOptions(gaps="longest"))
     # The stretches without a move or a gap: 0-300, 320-597, 605-1197, 1205-1500, 1510-1800;
     # the longest is 605-1197 s, 592 s of samples at 200 Hz.
     for ch in analysis.channels:
         assert ch.curve.n_samples == pytest.approx(592 * 200, rel=0.01), ch.name
     (line,) = [w for w in analysis.warnings if "not still" in w]
     assert "the longest stretch without a move or a gap alone (10:05-19:57)" in line
+
+
+def test_analysis_options_name_the_field_of_a_bad_choice() -> None:
+    for field, value in (("gaps", "skip"), ("outliers", "drop"), ("motion", "auto"),
+                         ("method", "fast")):  # fmt: skip
+        with pytest.raises(InputError, match=f"{field}='{value}' is not one of"):
+            AnalysisOptions(**{field: value})  # type: ignore[arg-type]

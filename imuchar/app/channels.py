@@ -14,20 +14,10 @@ import itertools
 from collections.abc import Callable, Sequence
 from typing import TypeVar
 
-from imuchar.allan.estimators import Estimator
-from imuchar.allan.taus import TauSpec
-from imuchar.analysis import (
-    ChannelAnalysis,
-    ChannelWork,
-    GapPolicy,
-    LogAnalysis,
-    MotionPolicy,
-    OutlierPolicy,
-)
+from imuchar.analysis import AnalysisOptions, ChannelAnalysis, ChannelWork, LogAnalysis
 from imuchar.analysis import analyse_log as analyse_here
 from imuchar.app import forked
 from imuchar.errors import InputError
-from imuchar.fit import Method
 from imuchar.records import ImuLog
 
 T = TypeVar("T")
@@ -75,23 +65,8 @@ def forked_runner(processes: int) -> Callable[[ChannelWork], list[ChannelAnalysi
 
 
 def analyse_log(
-    log: ImuLog,
-    *,
-    processes: int = 1,
-    estimator: Estimator = "overlapping",
-    taus: TauSpec = "octave",
-    method: Method = "lsq",
-    confidence: float = 0.683,
-    gaps: GapPolicy = "segments",
-    outliers: OutlierPolicy = "keep",
-    fit_taus: tuple[float | None, float | None] | None = None,
-    motion: MotionPolicy = "detect",
-    window_s: tuple[float | None, float | None] | None = None,
+    log: ImuLog, options: AnalysisOptions | None = None, *, processes: int = 1
 ) -> LogAnalysis:
-    """:func:`imuchar.analysis.analyse_log` (the same options) with the channels in up to
-    ``processes`` processes."""
-    return analyse_here(
-        log, estimator=estimator, taus=taus, method=method, confidence=confidence, gaps=gaps,
-        outliers=outliers, fit_taus=fit_taus, motion=motion, window_s=window_s,
-        runner=forked_runner(processes),
-    )  # fmt: skip
+    """:func:`imuchar.analysis.analyse_log` with the channels in up to ``processes``
+    processes."""
+    return analyse_here(log, options, runner=forked_runner(processes))

@@ -8,6 +8,7 @@ summaries: the terms with their sigmas and the curves, not the samples.
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -17,6 +18,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from imuchar.analysis import AnalysisOptions
 from imuchar.comparison import Comparison, LogSummary, summarise
 from imuchar.errors import ImucharError, InputError
 
@@ -87,7 +89,8 @@ class _Job:
     path: str
     label: str
     reader: dict[str, Any]
-    analysis: dict[str, Any]
+    analysis: AnalysisOptions
+    processes: int
     out_dir: str | None
     plot_format: str | None
 
@@ -101,7 +104,7 @@ def _run(job: _Job) -> LogSummary:
 
     try:
         log = read_log(job.path, **job.reader)
-        analysis = analyse_log(log, **job.analysis)
+        analysis = analyse_log(log, job.analysis, processes=job.processes)
         outputs: list[str] = []
         if job.out_dir is not None:
             stem = Path(job.out_dir) / _safe(job.label)
@@ -131,7 +134,7 @@ def analyse_logs(
     jobs: int = 1,
     processes: int = 1,
     reader: dict[str, Any] | None = None,
-    analysis: dict[str, Any] | None = None,
+    analysis: AnalysisOptions | None = None,
     out_dir: str | os.PathLike[str] | None = None,
     plot_format: str | None = None,
     on_done: Callable[[LogSummary], None] | None = None,
@@ -147,9 +150,10 @@ def analyse_logs(
     processes : int
         The ``processes`` of :func:`imuchar.read_log` and
         :func:`imuchar.analysis.analyse_log` for each log.
-    reader, analysis : dict
-        Keyword arguments of :func:`imuchar.read_log` and :func:`imuchar.analysis.analyse_log`,
-        the same for every log.
+    reader : dict
+        Keyword arguments of :func:`imuchar.app.read.read_log`, the same for every log.
+    analysis : AnalysisOptions, optional
+        How every log is analysed (:func:`imuchar.analysis.analyse_log`).
     out_dir : path, optional
         Where each log's ``LABEL.json`` (and ``LABEL.<plot_format>``) go.
     plot_format : {"png", "svg", "pdf"}, optional
@@ -166,9 +170,9 @@ def analyse_logs(
     if jobs < 1:
         raise InputError(f"--jobs {jobs}: give at least 1")
     names = labels(paths)
+    options = AnalysisOptions() if analysis is None else analysis
     work = [
-        _Job(p, n, {**(reader or {}), "processes": processes},
-             {**(analysis or {}), "processes": processes},
+        _Job(p, n, {**(reader or {}), "processes": processes}, options, processes,
              None if out_dir is None else str(out_dir), plot_format)
         for p, n in zip(paths, names, strict=True)
     ]  # fmt: skip
@@ -188,4 +192,4 @@ def analyse_logs(
                 results[summary.label] = summary
                 if on_done:
                     on_done(summary)
-    return Comparison(tuple(results[n] for n in names), dict(analysis or {}))
+    return Comparison(tuple(results[n] for n in names), dataclasses.asdict(options))

@@ -20,6 +20,7 @@ from imuchar.errors import InputError, RecordTooShortError
 
 if TYPE_CHECKING:  # numpy stays out of `imuchar --help`
     from imuchar.allan.taus import TauSpec
+    from imuchar.analysis import AnalysisOptions
 
 
 def parse_taus(text: str) -> TauSpec:
@@ -203,11 +204,13 @@ def allan(
     paths = expand_logs(logs)
     outputs = {"--json": json_path, "--csv": csv_path, "--plot": plot_path}
     check_outputs(paths, {**outputs, "--kalibr": kalibr_path})
-    options: dict[str, Any] = {
-        "estimator": estimator, "taus": parse_taus(taus_text), "method": method,
-        "confidence": confidence, "gaps": gaps, "outliers": outliers, "fit_taus": fit_taus,
-        "motion": motion, "window_s": window_s,
-    }  # fmt: skip
+    from imuchar.analysis import AnalysisOptions
+
+    options = AnalysisOptions(
+        estimator=estimator, taus=parse_taus(taus_text), method=method,  # type: ignore[arg-type]
+        confidence=confidence, gaps=gaps, outliers=outliers, fit_taus=fit_taus,  # type: ignore[arg-type]
+        motion=motion, window_s=window_s,  # type: ignore[arg-type]
+    )  # fmt: skip
     if len(paths) > 1 or paths != list(logs):
         if kalibr_path:
             raise InputError(
@@ -242,7 +245,7 @@ def allan(
                 "imu.yaml needs both sensors; leave out --kalibr"
             )
     try:
-        analysis = analyse_log(data, processes=processes, **options)
+        analysis = analyse_log(data, options, processes=processes)
     except RecordTooShortError as exc:  # the library's message does not name the log
         raise RecordTooShortError(
             f"{log}: {exc}; an analysis needs a log of many samples (minutes of them): record "
@@ -275,7 +278,7 @@ def allan(
 
 def _many(
     paths: list[str],
-    options: dict[str, Any],
+    options: AnalysisOptions,
     reader: dict[str, Any],
     jobs: int | None,
     out_dir: str | None,

@@ -189,9 +189,9 @@ def test_jobs_is_the_processes_of_one_log_and_the_logs_at_once_of_several(
         seen.append(("read", int(kw["processes"])))  # type: ignore[call-overload]
         return real_read(path, **kw)  # type: ignore[arg-type]
 
-    def analyse_log(log: object, **kw: object) -> object:
+    def analyse_log(log: object, options: object = None, **kw: object) -> object:
         seen.append(("analyse", int(kw["processes"])))  # type: ignore[call-overload]
-        return real_analyse(log, **kw)  # type: ignore[arg-type]
+        return real_analyse(log, options, **kw)  # type: ignore[arg-type]
 
     monkeypatch.setattr(imuchar.app.read, "read_log", read_log)
     monkeypatch.setattr(imuchar.app.channels, "analyse_log", analyse_log)
