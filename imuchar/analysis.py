@@ -22,7 +22,7 @@ from imuchar.checks import (
     spike_warning,
     unit_warnings,
 )
-from imuchar.departures import Departures, find_departures, find_warmup
+from imuchar.departures import Departures, find_departures
 from imuchar.errors import InputError
 from imuchar.fit import FITTABLE, METHODS, Method, NoiseFit, fit_noise
 from imuchar.fit.tones import Tone
@@ -144,7 +144,7 @@ def analyse_channel(
         if gaps == "join":
             starts = joins  # never join across a move
     segments: list[int] | None = None
-    if starts and gaps in ("segments", "join") and (gaps == "segments" or still is not None):
+    if starts and (gaps == "segments" or (gaps == "join" and still is not None)):
         segments = starts
     elif starts and gaps == "longest":
         edges = [0, *starts, y.size]
@@ -169,7 +169,7 @@ def analyse_channel(
     if not stuck and y.size:
         edges = [0, *(segments or []), y.size]
         a, b = max(itertools.pairwise(edges), key=lambda e: e[1] - e[0])
-        departures = find_departures(y[a:b], rate)
+        departures = find_departures(y[a:b], rate, start=y[: edges[1]])
     tones = () if departures is None else _significant(departures.tones, fitted_curve)
     # A band limit distorts the curve to about 5 / f_c (see fit_noise); without one in the
     # spectrum, the filter is at or past the Nyquist frequency.
@@ -178,8 +178,6 @@ def analyse_channel(
         corner = departures.band_limit_hz
     fit = fit_noise(fitted_curve, method=method, fit_taus=fit_taus, tones=tones,
                     max_band_tau_s=20.0 / corner)  # fmt: skip
-    if departures is not None and a != 0:  # the warm-up is at the start of the record
-        departures = replace(departures, warmup=find_warmup(y[: edges[1]], rate))
     return ChannelAnalysis(
         name, series.sensor, series.unit, mean, curve, fit, spikes,
         outliers == "remove" and spikes.index.size > 0, clipped, departures,

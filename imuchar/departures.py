@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.allan.chi2 import chi2_quantile
-from imuchar.arrays import median, output_step
+from imuchar.arrays import output_step
 from imuchar.fit.tones import Tone
 from imuchar.psd import HANN_ENBW_BINS, find_plateau, welch, welch_edf
 
@@ -236,7 +236,7 @@ def find_warmup(y: FloatArray, rate_hz: float) -> Warmup | None:
     return Warmup(amplitude, tau)
 
 
-def find_departures(y: FloatArray, rate_hz: float, adev_at: object | None = None) -> Departures:
+def find_departures(y: FloatArray, rate_hz: float, start: FloatArray | None = None) -> Departures:
     """Band limit, tones, output step, warm-up and the spectral N of one channel.
 
     Parameters
@@ -244,9 +244,11 @@ def find_departures(y: FloatArray, rate_hz: float, adev_at: object | None = None
     y : ndarray, shape (n,)
         Samples of one stretch without gaps or moves, SI.
     rate_hz : float
+    start : ndarray, optional
+        The record's first stretch, where a warm-up would be (default ``y``).
     """
     lsb = output_step(y)
-    warmup = find_warmup(y, rate_hz)
+    warmup = find_warmup(y if start is None else start, rate_hz)
     part = y[:SPECTRUM_SAMPLES]
     length = min(SEGMENT, 1 << int(math.log2(max(part.size // 8, 16))))
     if part.size < 4 * length or length < 256:
@@ -268,8 +270,3 @@ def find_departures(y: FloatArray, rate_hz: float, adev_at: object | None = None
         plateau_hz=(plateau.f_low_hz, plateau.f_high_hz), band_limit_hz=band,
         tones=tones, lsb=lsb, warmup=warmup,
     )  # fmt: skip
-
-
-def median_step(values: FloatArray) -> float:
-    """The median absolute first difference (a robust scale of sample-to-sample change)."""
-    return float(median(np.abs(np.diff(values))))
