@@ -59,6 +59,14 @@ def check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> N
         raise InputError(f"cannot write {path}: folder {folder} does not exist; create it first")
     if target.is_dir():
         raise InputError(f"cannot write {path}: it is a folder; give a file name")
+    from imuchar.io.atomic import not_a_file
+
+    kind = not_a_file(target)
+    if kind is not None:
+        raise InputError(
+            f"cannot write {path}: it is {kind}, not a file, and an output replaces its path; "
+            "give a file name"
+        )
     import os
 
     if not os.access(folder, os.W_OK | os.X_OK):

@@ -4,11 +4,40 @@ from __future__ import annotations
 
 import contextlib
 import os
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 from imuchar.errors import OutputError
+
+
+def not_a_file(path: str | os.PathLike[str]) -> str | None:
+    """What ``path`` is if it exists and is not a regular file (``"a device"``, ``"a pipe"``,
+    ``"a socket"``, ``"a folder"``), else None: an output is renamed over its path, which
+    would put a file in the place of a device such as /dev/null."""
+    try:
+        mode = os.stat(path).st_mode  # through links: /dev/stdout is a device or a pipe
+    except OSError:
+        return None
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISFIFO(mode):
+        return "a pipe"
+    return "a socket" if stat.S_ISSOCK(mode) else "not a regular file"
+
+
+def _refuse_special(target: Path) -> None:
+    kind = not_a_file(target)
+    if kind is not None:
+        raise OutputError(
+            f"cannot write {target}: it is {kind}, not a file, and an output replaces its "
+            "path; give a file name"
+        )
 
 
 @contextlib.contextmanager
@@ -21,9 +50,11 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
     Raises
     ------
     OutputError
-        If the folder does not exist or is not writable.
+        If the folder does not exist or is not writable, or ``path`` is a device, a pipe, a
+        socket or a folder (which the rename would replace).
     """
     target = Path(path)
+    _refuse_special(target)
     folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise OutputError(f"cannot write {target}: folder {folder} does not exist; create it first")
@@ -42,6 +73,7 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[Path]:
     os.chmod(tmp, 0o666 & ~umask)
     try:
         yield tmp
+        _refuse_special(target)  # again: it may have appeared while the output was written
         os.replace(tmp, target)
     except BaseException:
         with contextlib.suppress(OSError):

@@ -167,3 +167,37 @@ def test_every_format_reads_its_truth(logs: dict[str, Path], tmp_path: Path) -> 
         assert got.gyro is not None and got.warnings == (), fmt
         np.testing.assert_allclose(got.gyro.data, reference.gyro.data, rtol=1e-9, err_msg=fmt)
         assert_warned(run("info", path))
+
+
+def _special_outputs(tmp_path: Path) -> list[tuple[Path, int]]:
+    """A pipe, and a character device like /dev/null where this user may make one (root)."""
+    import stat
+
+    fifo = tmp_path / "pipe.json"
+    os.mkfifo(fifo)
+    out = [(fifo, stat.S_IFIFO)]
+    device = tmp_path / "null.json"
+    try:
+        os.mknod(device, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+        out.append((device, stat.S_IFCHR))
+    except (PermissionError, OSError):
+        pass
+    return out
+
+
+def test_an_output_that_is_a_device_or_a_pipe_is_refused_and_left_alone(
+    tmp_path: Path, logs: dict[str, Path]
+) -> None:
+    import stat
+
+    from imuchar.errors import OutputError
+    from imuchar.io.atomic import atomic_output
+
+    for target, kind in _special_outputs(tmp_path):
+        for option in ("--json", "--csv", "--kalibr"):
+            line = assert_error(run("allan", logs["csv"], option, target), target.name,
+                                "not a file, and an output replaces its path")  # fmt: skip
+            assert "it is a " in line
+        with pytest.raises(OutputError, match="not a file"), atomic_output(target) as tmp:
+            tmp.write_text("x")
+        assert stat.S_IFMT(os.stat(target).st_mode) == kind  # still the pipe or the device
