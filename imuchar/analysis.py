@@ -11,7 +11,7 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.allan.deviation import AllanDeviation, allan_deviation
+from imuchar.allan.deviation import MAX_SAMPLE, AllanDeviation, allan_deviation
 from imuchar.allan.estimators import Estimator
 from imuchar.allan.taus import TauSpec
 from imuchar.checks import (
@@ -348,6 +348,15 @@ def analyse_log(
     )
     if window_s is not None:
         log = window(log, *window_s)
+    for series in log.sensors:  # before anything sums or squares them
+        if series.data.size:
+            peak = max(abs(float(series.data.max())), abs(float(series.data.min())))
+            if peak > MAX_SAMPLE:
+                raise InputError(
+                    f"{series.sensor} samples up to {peak:.3g} {series.unit} are beyond "
+                    f"{MAX_SAMPLE:g}, where the sums of squares of an Allan variance overflow; "
+                    "no sensor measures that: check the unit or the scale of the samples"
+                )
     warnings = list(log.warnings)
     warnings += unit_warnings(log)
     work = [(name, series, axis) for series in log.sensors

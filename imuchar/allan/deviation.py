@@ -24,6 +24,10 @@ from imuchar.errors import InputError, RecordTooShortError
 
 FloatArray = npt.NDArray[np.float64]
 
+#: The largest sample size the estimators take: squares of 1e100 summed over any record stay
+#: far inside float64 (1e308).
+MAX_SAMPLE = 1e100
+
 
 @dataclass(frozen=True)
 class AllanDeviation:
@@ -149,11 +153,18 @@ def allan_deviation(
         raise InputError(f"unknown estimator {estimator!r}; use one of {', '.join(ESTIMATORS)}")
     if not 0.0 < confidence < 1.0:
         raise InputError(f"confidence must be between 0 and 1, got {confidence!r}")
-    bad = ~np.isfinite(y)
-    if bad.any():
+    peak = max(abs(float(y.max())), abs(float(y.min()))) if y.size else 0.0  # NaN if any
+    if not math.isfinite(peak):
+        bad = ~np.isfinite(y)
         raise InputError(
             f"{int(bad.sum())} of {y.size} samples are NaN or infinite "
             f"(first at index {int(np.argmax(bad))}); remove or interpolate them"
+        )
+    if peak > MAX_SAMPLE:
+        raise InputError(
+            f"samples up to {peak:.3g} are beyond {MAX_SAMPLE:g}, where the sums of squares "
+            "of an Allan variance overflow; no sensor measures that: check the unit or the "
+            "scale of the samples"
         )
     if y.size < 3:
         raise RecordTooShortError(f"{y.size} samples are too few for an Allan deviation")

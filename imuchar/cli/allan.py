@@ -251,6 +251,10 @@ def allan(
             f"{log}: {exc}; an analysis needs a log of many samples (minutes of them): record "
             "for longer"
         ) from exc
+    except InputError as exc:  # the samples' own problem: the message names no log either
+        if str(exc).startswith(str(log)):
+            raise
+        raise InputError(f"{log}: {exc}") from exc
     texts: dict[str, str] = {}
     if kalibr_path:
         texts[kalibr_path] = kalibr_yaml(analysis, rostopic)

@@ -79,3 +79,8 @@ def test_result_fields_are_consistent() -> None:
     assert np.all(r.edf > 0) and r.n_samples == 5000 and r.estimator == "overlapping"
     assert r.duration_s == pytest.approx(100.0)
     np.testing.assert_array_equal(r.n_terms, 5001 - 2 * r.m)
+
+
+def test_samples_whose_squares_overflow_are_refused() -> None:
+    with pytest.raises(InputError, match="beyond 1e\\+100"):
+        allan_deviation(np.full(1000, 1e200) * np.arange(1000), 100.0)

@@ -223,3 +223,11 @@ def test_the_sample_models_are_what_the_truth_says() -> None:
     assert log.gyro is not None and log.accel is not None
     assert white_n(log.gyro.data[:, 0], 100.0) == pytest.approx(GYRO.random_walk, rel=0.03)
     assert white_n(log.accel.data[:, 2], 100.0) == pytest.approx(ACCEL.random_walk, rel=0.03)
+
+
+def test_samples_scaled_beyond_any_sensor_are_one_line(tmp_path: Path) -> None:
+    # A scale of 1e300 makes rates of 1e297: finite, but their squares overflow float64.
+    log = write_format(still_log(60.0), tmp_path, "csv")
+    line = assert_error(run("allan", log, "--gyro-scale", "1e300"), log.name,
+                        "where the sums of squares", "check the unit or the scale")  # fmt: skip
+    assert "beyond 1e+100" in line
