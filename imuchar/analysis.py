@@ -193,7 +193,9 @@ def _significant(tones: tuple[Tone, ...], curve: AllanDeviation) -> tuple[Tone, 
     """The tones whose Allan bump is a visible part of the curve."""
     if not tones or curve.tau_s.size == 0:
         return ()
-    v = np.maximum(curve.variance, np.finfo(float).tiny)
+    # relative to the curve's own scale: where the curve is 0 (a degenerate channel), a
+    # tone of round-off size is no part of it
+    v = np.maximum(curve.variance, 1e-12 * float(curve.variance.max()) + np.finfo(float).tiny)
     return tuple(t for t in tones if float(np.max(t.allan_variance(curve.tau_s) / v)) >= TONE_SHARE)
 
 

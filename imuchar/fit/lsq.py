@@ -65,8 +65,15 @@ def _weighted_nnls(
     cov = np.zeros((a.shape[1], a.shape[1]))
     sub = a[:, cols]
     sd = v * np.sqrt(2.0 / nu)
+
+    def weights(sd: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+        # a point of zero model and zero variance (a curve that is exactly 0 there) gets the
+        # largest standard error of the others, not an infinite weight
+        out: npt.NDArray[np.float64] = 1.0 / np.where(sd > 0, sd, np.max(sd, initial=1.0))
+        return out
+
     for _ in range(4):  # iteratively reweighted: sd from the model, not the noisy estimate
-        w = 1.0 / np.where(sd > 0, sd, np.max(sd, initial=1.0))
+        w = weights(sd)
         aw = sub * w[:, None]
         scale = np.max(np.abs(aw), axis=0)
         scale[scale == 0] = 1.0
@@ -74,7 +81,7 @@ def _weighted_nnls(
         coeff[cols] = sol / scale
         model = a @ coeff
         sd = np.where(model > 0, model, v) * np.sqrt(2.0 / nu)
-    w = 1.0 / sd
+    w = weights(sd)
     active = cols[(coeff[cols] > 0) | always[cols]]
     if active.size:
         aw = a[:, active] * w[:, None]

@@ -231,3 +231,15 @@ def test_samples_scaled_beyond_any_sensor_are_one_line(tmp_path: Path) -> None:
     line = assert_error(run("allan", log, "--gyro-scale", "1e300"), log.name,
                         "where the sums of squares", "check the unit or the scale")  # fmt: skip
     assert "beyond 1e+100" in line
+
+
+def test_a_square_wave_at_nyquist_is_analysed_and_called_a_misfit() -> None:
+    # +1, -1, +1, ...: its Allan deviation is exactly 0 past the first tau, which gave the
+    # fit infinite weights (an SVD that did not converge) and round-off "tones" that counted.
+    from imuchar import allan_deviation, fit_noise
+
+    y = np.where(np.arange(40_000) % 2, 1.0, -1.0)
+    curve = allan_deviation(y, 100.0)
+    assert curve.deviation[0] > 0 and np.all(curve.deviation[1:] == 0)
+    fit = fit_noise(curve)
+    assert fit.goodness is not None and fit.goodness.misfit
