@@ -348,6 +348,72 @@ def predict_drift(
     >>> round(float(p.curves["horizontal_m"].rms[p.index(30.0)]), 2)
     3.85
     """
+    inputs = _checked_inputs(
+        spec, duration_s, rate_hz, runs, seed, tilt_rad, latitude_deg, gravity_m_s2
+    )
+    chosen = sources_from_spec(
+        spec,
+        horizon_s=inputs.duration_s,
+        tilt_rad=inputs.tilt_rad,
+        include_bounds=include_bounds,
+        floor_tau_s=floor_tau_s,
+    )
+    sources = chosen.sources
+    grid = time_grid(inputs.duration_s, inputs.rate_hz)
+    times = curve_times(inputs.duration_s, inputs.rate_hz)
+    stats = _monte_carlo(sources, grid, times, inputs)
+    by_source = {
+        s.name: {q: _curve(stats, q, 1 + i) for q in QUANTITIES} for i, s in enumerate(sources)
+    }
+    return DriftPrediction(
+        t_s=times,
+        checkpoints_s=checkpoints(inputs.duration_s),
+        curves={q: _curve(stats, q, 0) for q in QUANTITIES},
+        by_source=by_source,
+        analytic=_analytic(sources, times, inputs.gravity_m_s2),
+        shares=_shares(sources, by_source, times.size),
+        sources=sources,
+        spec=spec,
+        duration_s=inputs.duration_s,
+        rate_hz=inputs.rate_hz,
+        runs=inputs.runs,
+        seed=inputs.seed,
+        tilt_rad=inputs.tilt_rad,
+        latitude_deg=inputs.latitude_deg,
+        n_steps=grid.size - 1,
+        gravity_m_s2=inputs.gravity_m_s2,
+        notes=_notes(sources, chosen.notes, inputs),
+        left_out=chosen.left_out,
+    )
+
+
+@dataclass(frozen=True)
+class _Inputs:
+    """The checked scalar arguments of :func:`predict_drift` (its units: s, Hz, rad, deg)."""
+
+    duration_s: float
+    rate_hz: float
+    runs: int
+    seed: int
+    tilt_rad: float
+    latitude_deg: float | None
+    gravity_m_s2: float
+
+
+def _checked_inputs(
+    spec: ImuSpec,
+    duration_s: object,
+    rate_hz: object,
+    runs: object,
+    seed: object,
+    tilt_rad: object,
+    latitude_deg: object,
+    gravity_m_s2: object,
+) -> _Inputs:
+    """The arguments of :func:`predict_drift` checked, in its order; :class:`InputError` else.
+
+    A ``rate_hz`` of ``None`` is the spec's rate, else :data:`DEFAULT_RATE_HZ`.
+    """
     duration = _real(duration_s, "duration_s")
     if duration <= 0.0:
         raise InputError(f"duration {duration!r} s: a duration must be > 0, e.g. 60 s")
@@ -370,24 +436,20 @@ def predict_drift(
     if latitude is not None and abs(latitude) > 90.0:
         raise InputError(f"latitude {latitude!r} deg: a latitude is between -90 and 90 deg")
     g = _real(gravity_m_s2, "gravity")
+    return _Inputs(duration, rate, n_runs, root, tilt, latitude, g)
 
-    chosen = sources_from_spec(
-        spec,
-        horizon_s=duration,
-        tilt_rad=tilt,
-        include_bounds=include_bounds,
-        floor_tau_s=floor_tau_s,
-    )
-    sources = chosen.sources
-    grid = time_grid(duration, rate)
-    times = curve_times(duration, rate)
-    report = np.searchsorted(grid, times)
-    if not np.array_equal(grid[report], times):  # pragma: no cover - curve_times is in grid
-        raise AssertionError("curve times missing from the step grid")
 
-    blocks = 1 + len(sources)  # 0: all together; 1 + i: source i alone
-    total = blocks * n_runs
-    initial = np.broadcast_to(np.eye(3), (blocks, n_runs, 3, 3)).copy()
+def _start(
+    sources: tuple[ErrorSource, ...], runs: int, root: int
+) -> tuple[strapdown.NavState, list[tuple[int, ErrorProcess]]]:
+    """The initial state of every block and run, and the process of each non-tilt source.
+
+    Block 0 is all sources together, block ``1 + i`` source i alone; the state holds
+    ``(1 + len(sources)) * runs`` runs.  Each process is ``(i, process)``, drawn from the
+    source's own stream (:func:`~imuchar.drift.sources.source_rng`), in the sources' order.
+    """
+    blocks = 1 + len(sources)
+    initial = np.broadcast_to(np.eye(3), (blocks, runs, 3, 3)).copy()
     processes: list[tuple[int, ErrorProcess]] = []
     for i, source in enumerate(sources):
         if source.process == "tilt":
@@ -395,8 +457,26 @@ def predict_drift(
             initial[0] = tilted
             initial[1 + i] = tilted
         else:
-            processes.append((i, ErrorProcess(source, n_runs, source_rng(root, source.name))))
-    state = strapdown.NavState.start(initial.reshape(total, 3, 3))
+            processes.append((i, ErrorProcess(source, runs, source_rng(root, source.name))))
+    return strapdown.NavState.start(initial.reshape(blocks * runs, 3, 3)), processes
+
+
+def _monte_carlo(
+    sources: tuple[ErrorSource, ...], grid: FloatArray, times: FloatArray, inputs: _Inputs
+) -> dict[Quantity, FloatArray]:
+    """Integrate every run over the step ``grid`` (s) and take the statistics at ``times``.
+
+    Returns, per quantity, shape ``(3, blocks, times.size)``: RMS, 5th and 95th percentiles
+    over the runs of each block (block 0 together, ``1 + i`` source i alone), in its unit.
+    """
+    report = np.searchsorted(grid, times)
+    if not np.array_equal(grid[report], times):  # pragma: no cover - curve_times is in grid
+        raise AssertionError("curve times missing from the step grid")
+    n_runs, g = inputs.runs, inputs.gravity_m_s2
+    blocks = 1 + len(sources)  # 0: all together; 1 + i: source i alone
+    total = blocks * n_runs
+    state, processes = _start(sources, n_runs, inputs.seed)
+    latitude = inputs.latitude_deg
     earth = None if latitude is None else strapdown.earth_rate_n(latitude)
 
     stats: dict[Quantity, FloatArray] = {q: np.empty((3, blocks, times.size)) for q in QUANTITIES}
@@ -422,36 +502,72 @@ def predict_drift(
             gravity_m_s2=g,
         )
         if column < report.size and k == report[column]:
-            for quantity, values in _errors(state, blocks, n_runs).items():
-                out = stats[quantity]
-                out[0, :, column] = np.sqrt(np.mean(values * values, axis=1))
-                out[1:, :, column] = np.percentile(values, [5.0, 95.0], axis=1)
+            _record(stats, column, state, blocks, n_runs)
             column += 1
+    return stats
 
-    def curve(quantity: Quantity, block: int) -> Curve:
-        s = stats[quantity]
-        return Curve(s[0, block].copy(), s[1, block].copy(), s[2, block].copy())
 
-    curves = {q: curve(q, 0) for q in QUANTITIES}
-    by_source = {s.name: {q: curve(q, 1 + i) for q in QUANTITIES} for i, s in enumerate(sources)}
+def _record(
+    stats: dict[Quantity, FloatArray],
+    column: int,
+    state: strapdown.NavState,
+    blocks: int,
+    runs: int,
+) -> None:
+    """Write the RMS and the 5th and 95th percentiles of each block's errors now into
+    ``stats[quantity][:, :, column]``."""
+    for quantity, values in _errors(state, blocks, runs).items():
+        out = stats[quantity]
+        out[0, :, column] = np.sqrt(np.mean(values * values, axis=1))
+        out[1:, :, column] = np.percentile(values, [5.0, 95.0], axis=1)
+
+
+def _curve(stats: dict[Quantity, FloatArray], quantity: Quantity, block: int) -> Curve:
+    """One block's statistics of ``quantity`` (:func:`_monte_carlo`'s layout), copied."""
+    s = stats[quantity]
+    return Curve(s[0, block].copy(), s[1, block].copy(), s[2, block].copy())
+
+
+def _analytic(
+    sources: tuple[ErrorSource, ...], times: FloatArray, gravity_m_s2: float
+) -> dict[SourceName, dict[Quantity, FloatArray | None]]:
+    """The closed-form RMS of each source alone at ``times`` (s), in the quantities' units."""
     analytic: dict[SourceName, dict[Quantity, FloatArray | None]] = {}
     for source in sources:
-        law = source_law(source, times, gravity_m_s2=g)
+        law = source_law(source, times, gravity_m_s2=gravity_m_s2)
         analytic[source.name] = {
             "attitude_deg": law.attitude_rad / DEG,
             "velocity_m_s": law.velocity_m_s,
             "horizontal_m": law.horizontal_m,
             "vertical_m": law.vertical_m,
         }
+    return analytic
+
+
+def _shares(
+    sources: tuple[ErrorSource, ...],
+    by_source: Mapping[SourceName, Mapping[Quantity, Curve]],
+    n_times: int,
+) -> dict[SourceName, dict[Quantity, FloatArray]]:
+    """Each source's mean square over the sum of all sources' (the alone runs), 0..1 at each
+    of the ``n_times`` times; 0 where no source contributes."""
     shares: dict[SourceName, dict[Quantity, FloatArray]] = {s.name: {} for s in sources}
     for quantity in QUANTITIES:
         squares = {s.name: by_source[s.name][quantity].rms ** 2 for s in sources}
-        whole = np.sum(list(squares.values()), axis=0) if squares else np.zeros(times.size)
+        whole = np.sum(list(squares.values()), axis=0) if squares else np.zeros(n_times)
         for name, square in squares.items():
             shares[name][quantity] = np.divide(
                 square, whole, out=np.zeros_like(square), where=whole > 0.0
             )
+    return shares
 
+
+def _notes(
+    sources: tuple[ErrorSource, ...], source_notes: tuple[str, ...], inputs: _Inputs
+) -> tuple[str, ...]:
+    """What a reader of the prediction should know, one line each: the frame, the tilt, the
+    bias model, the sources' own ``source_notes``, the missing Schuler loop."""
+    latitude, tilt = inputs.latitude_deg, inputs.tilt_rad
     notes = [
         "a still IMU on a local-level frame (x, y horizontal, z up), flat Earth"
         + (
@@ -461,11 +577,11 @@ def predict_drift(
         )
     ]
     if tilt != 0.0:
-        notes.append(tilt_note(tilt, g))
+        notes.append(tilt_note(tilt, inputs.gravity_m_s2))
     if any(s.process == "bias" for s in sources):
         notes.append("bias: a random constant per run and axis, N(0, bias^2)")
-    notes.extend(chosen.notes)
-    if duration > SCHULER_NOTE_S:
+    notes.extend(source_notes)
+    if inputs.duration_s > SCHULER_NOTE_S:
         notes.append(
             "no Schuler loop: beyond about 10 minutes an INS's horizontal errors oscillate "
             "with the 84-minute Schuler period instead of growing; these are the errors of "
@@ -473,23 +589,4 @@ def predict_drift(
         )
     if not sources:
         notes.append("no error source: the errors are the numerical floor of the integration")
-    return DriftPrediction(
-        t_s=times,
-        checkpoints_s=checkpoints(duration),
-        curves=curves,
-        by_source=by_source,
-        analytic=analytic,
-        shares=shares,
-        sources=sources,
-        spec=spec,
-        duration_s=duration,
-        rate_hz=rate,
-        runs=n_runs,
-        seed=root,
-        tilt_rad=tilt,
-        latitude_deg=latitude,
-        n_steps=grid.size - 1,
-        gravity_m_s2=g,
-        notes=tuple(notes),
-        left_out=chosen.left_out,
-    )
+    return tuple(notes)
