@@ -30,9 +30,6 @@ from imuchar.simulate.departures import (
     Tone,
     Warmup,
 )
-from imuchar.simulate.noise import _MICRO_G as _MICRO_G
-from imuchar.simulate.noise import _SENSOR_KEY as _SENSOR_KEY
-from imuchar.simulate.noise import _TERM_KEY as _TERM_KEY
 from imuchar.simulate.noise import (
     CONSUMER_ACCEL,
     CONSUMER_GYRO,
@@ -42,14 +39,20 @@ from imuchar.simulate.noise import (
     NoiseModel,
     Term,
 )
-from imuchar.simulate.noise import _add_flicker as _add_flicker
-from imuchar.simulate.noise import _draw as _draw
-from imuchar.simulate.noise import _flicker_filter as _flicker_filter
-from imuchar.simulate.noise import _FlickerFilter as _FlickerFilter
-from imuchar.simulate.noise import _real as _real
-from imuchar.simulate.noise import _root_seed as _root_seed
-from imuchar.simulate.noise import _sample_count as _sample_count
-from imuchar.simulate.noise import _stream as _stream
+
+# The draws' building blocks, which the package's modules share: importable from the package
+# (as they were, underscored, from the single module it once was), but not in __all__.
+from imuchar.simulate.noise import MICRO_G as MICRO_G
+from imuchar.simulate.noise import SENSOR_KEY as SENSOR_KEY
+from imuchar.simulate.noise import TERM_KEY as TERM_KEY
+from imuchar.simulate.noise import FlickerFilter as FlickerFilter
+from imuchar.simulate.noise import add_flicker as add_flicker
+from imuchar.simulate.noise import draw as draw
+from imuchar.simulate.noise import flicker_filter as flicker_filter
+from imuchar.simulate.noise import real as real
+from imuchar.simulate.noise import root_seed as root_seed
+from imuchar.simulate.noise import sample_count as sample_count
+from imuchar.simulate.noise import stream as stream
 
 __all__ = [
     "CONSUMER_ACCEL",

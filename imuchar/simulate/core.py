@@ -24,14 +24,14 @@ from imuchar.simulate.departures import (
 )
 from imuchar.simulate.effects import draw_departing
 from imuchar.simulate.noise import (
+    FlickerFilter,
     FloatArray,
     NoiseModel,
-    _draw,
-    _flicker_filter,
-    _FlickerFilter,
-    _real,
-    _root_seed,
-    _sample_count,
+    draw,
+    flicker_filter,
+    real,
+    root_seed,
+    sample_count,
 )
 from imuchar.units import STANDARD_GRAVITY
 
@@ -99,14 +99,14 @@ def _draw_real(
     gravity: bool,
 ) -> dict[Sensor, FloatArray]:
     """Every sensor through the departures path; the flicker filter shared by length."""
-    filters: dict[int, _FlickerFilter] = {}
+    filters: dict[int, FlickerFilter] = {}
 
-    def flicker_for(model: NoiseModel) -> Callable[[int], _FlickerFilter | None]:
-        def get(length: int) -> _FlickerFilter | None:
+    def flicker_for(model: NoiseModel) -> Callable[[int], FlickerFilter | None]:
+        def get(length: int) -> FlickerFilter | None:
             if model.bias_instability == 0.0:
                 return None
             if length not in filters:
-                filters[length] = _flicker_filter(length)
+                filters[length] = flicker_filter(length)
             return filters[length]
 
         return get
@@ -218,9 +218,9 @@ def simulate(
     >>> log.gyro.data.shape
     (6000, 3)
     """
-    n = _sample_count(rate_hz, duration_s)
+    n = sample_count(rate_hz, duration_s)
     rate = float(rate_hz)
-    start = _real(t0_s, "t0_s")
+    start = real(t0_s, "t0_s")
     if gyro is None and accel is None:
         raise InputError(
             "simulate needs at least one sensor; pass gyro=NoiseModel(...) "
@@ -229,7 +229,7 @@ def simulate(
     for name, model in (("gyro", gyro), ("accel", accel)):
         if model is not None and not isinstance(model, NoiseModel):
             raise InputError(f"{name} must be a NoiseModel or None; got {model!r}")
-    root = _root_seed(seed)
+    root = root_seed(seed)
     chosen_moves = check_moves(moves)
     departures = _check_departures(
         rate, n, gyro, accel, gyro_departures, accel_departures, temperature, chosen_moves
@@ -253,9 +253,9 @@ def simulate(
         models["accel"] = accel
     if not chosen_moves and not any(d.active for d in departures.values()):
         needs_flicker = any(model.bias_instability > 0.0 for model in models.values())
-        flicker = _flicker_filter(n) if needs_flicker else None
+        flicker = flicker_filter(n) if needs_flicker else None
         outs = {
-            sensor: _draw(model, sensor, n, rate, root, flicker) for sensor, model in models.items()
+            sensor: draw(model, sensor, n, rate, root, flicker) for sensor, model in models.items()
         }
         del flicker
         if "accel" in outs and gravity:

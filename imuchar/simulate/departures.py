@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.errors import InputError
-from imuchar.simulate.noise import _real
+from imuchar.simulate.noise import real
 
 Triple = tuple[float, float, float]
 """Three values, x, y, z."""
@@ -33,14 +33,14 @@ _ZERO: Triple = (0.0, 0.0, 0.0)
 
 
 def _positive(value: object, name: str) -> float:
-    result = _real(value, name)
+    result = real(value, name)
     if result <= 0.0:
         raise InputError(f"{name} must be positive; got {result!r}")
     return result
 
 
 def _non_negative(value: object, name: str) -> float:
-    result = _real(value, name)
+    result = real(value, name)
     if result < 0.0:
         raise InputError(f"{name} must be non-negative; got {result!r}")
     return result
@@ -49,14 +49,14 @@ def _non_negative(value: object, name: str) -> float:
 def _triple(value: object, name: str) -> Triple:
     """Three finite floats (x, y, z) from three numbers, or one number for all three axes."""
     if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
-        one = _real(value, name)
+        one = real(value, name)
         return (one, one, one)
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
         raise InputError(f"{name} must be three numbers (x, y, z) or one; got {value!r}")
     values = list(value.tolist() if isinstance(value, np.ndarray) else value)
     if len(values) != 3:
         raise InputError(f"{name} must be three numbers (x, y, z); got {len(values)}: {value!r}")
-    x, y, z = (_real(v, f"{name}[{i}]") for i, v in enumerate(values))
+    x, y, z = (real(v, f"{name}[{i}]") for i, v in enumerate(values))
     return (x, y, z)
 
 
@@ -153,7 +153,7 @@ class Tone:
     def __post_init__(self) -> None:
         object.__setattr__(self, "frequency_hz", _positive(self.frequency_hz, "frequency_hz"))
         object.__setattr__(self, "amplitude", _triple(self.amplitude, "amplitude"))
-        object.__setattr__(self, "phase_rad", _real(self.phase_rad, "phase_rad"))
+        object.__setattr__(self, "phase_rad", real(self.phase_rad, "phase_rad"))
 
 
 @dataclass(frozen=True)
@@ -223,7 +223,7 @@ class ThermalBias:
     def __post_init__(self) -> None:
         object.__setattr__(self, "linear", _triple(self.linear, "linear"))
         object.__setattr__(self, "quadratic", _triple(self.quadratic, "quadratic"))
-        object.__setattr__(self, "reference_degc", _real(self.reference_degc, "reference_degc"))
+        object.__setattr__(self, "reference_degc", real(self.reference_degc, "reference_degc"))
 
 
 @dataclass(frozen=True)
@@ -330,7 +330,7 @@ class TemperatureProfile:
         for i, pair in enumerate(raw):
             if isinstance(pair, (str, bytes)) or not isinstance(pair, Sequence) or len(pair) != 2:
                 raise InputError(f"knots[{i}] must be a pair (time_s, degC); got {pair!r}")
-            knots.append((_real(pair[0], f"knots[{i}] time"), _real(pair[1], f"knots[{i}] degC")))
+            knots.append((real(pair[0], f"knots[{i}] time"), real(pair[1], f"knots[{i}] degC")))
         times = [t for t, _ in knots]
         if any(b <= a for a, b in itertools.pairwise(times)):
             raise InputError(f"knots' times must increase; got {times}")
@@ -341,7 +341,7 @@ class TemperatureProfile:
             raise InputError("sine_period_s must be positive when sine_amplitude_degc is")
         object.__setattr__(self, "sine_amplitude_degc", amplitude)
         object.__setattr__(self, "sine_period_s", period)
-        object.__setattr__(self, "sine_phase_rad", _real(self.sine_phase_rad, "sine_phase_rad"))
+        object.__setattr__(self, "sine_phase_rad", real(self.sine_phase_rad, "sine_phase_rad"))
 
     def degc(self, elapsed_s: npt.ArrayLike) -> FloatArray:
         """The temperature at the given times, degC.

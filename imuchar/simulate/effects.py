@@ -23,7 +23,7 @@ from imuchar.simulate.departures import (
     TemperatureProfile,
     rotate,
 )
-from imuchar.simulate.noise import NoiseModel, _draw, _FlickerFilter, _stream
+from imuchar.simulate.noise import FlickerFilter, NoiseModel, draw, stream
 from imuchar.units import STANDARD_GRAVITY
 
 #: Stream keys of the Gauss-Markov processes (one per process), beside the IEEE terms' 0-3.
@@ -68,7 +68,7 @@ def _gauss_markov(
     for index, process in enumerate(departures.gauss_markov):
         if process.sigma == 0.0:
             continue
-        rng = _stream(root, sensor, GAUSS_MARKOV_KEY + index)
+        rng = stream(root, sensor, GAUSS_MARKOV_KEY + index)
         phi = math.exp(-dt / process.tau_s)
         drive = rng.standard_normal((3, n))
         drive[:, 0] *= process.sigma  # the stationary start
@@ -85,7 +85,7 @@ def draw_departing(
     n: int,
     rate_hz: float,
     root: int,
-    flicker_for: Callable[[int], _FlickerFilter | None],
+    flicker_for: Callable[[int], FlickerFilter | None],
     temperature: TemperatureProfile | None,
     moves: tuple[Move, ...],
     gravity: bool,
@@ -99,7 +99,7 @@ def draw_departing(
     k = 1 if lowpass is None else lowpass.oversample
     inner_rate = rate_hz * k
     inner_n = (n - 1) * k + 1  # the last output sample is the last internal one
-    out = _draw(model, sensor, inner_n, inner_rate, root, flicker_for(inner_n))
+    out = draw(model, sensor, inner_n, inner_rate, root, flicker_for(inner_n))
     elapsed = np.arange(inner_n, dtype=np.float64)
     elapsed /= inner_rate
 

@@ -1,6 +1,6 @@
 """The IEEE Std 952 noise model of one sensor and the draws of its five terms.
 
-:class:`NoiseModel` holds the terms; :func:`_draw` draws a sensor's samples from it (bias and
+:class:`NoiseModel` holds the terms; :func:`draw` draws a sensor's samples from it (bias and
 noise, no gravity), each term from its own stream of the seed tree.  The theory (the discrete
 form of each term and why its scale is what it is) lives in the design document.
 """
@@ -33,11 +33,11 @@ FLICKER_FLOOR: Final = math.sqrt(2.0 * math.log(2.0) / math.pi)
 # The random terms and their position in the seed tree: (sensor, term) -> spawn key.  A fixed
 # key per stream means that switching one term off leaves the draws of all the others as they
 # were, and that the gyro draws do not depend on whether an accelerometer is simulated.
-_SENSOR_KEY: Final[dict[Sensor, int]] = {"gyro": 0, "accel": 1}
-_TERM_KEY: Final[dict[Term, int]] = {"Q": 0, "N": 1, "B": 2, "K": 3}
+SENSOR_KEY: Final[dict[Sensor, int]] = {"gyro": 0, "accel": 1}
+TERM_KEY: Final[dict[Term, int]] = {"Q": 0, "N": 1, "B": 2, "K": 3}
 
 
-def _real(value: object, name: str) -> float:
+def real(value: object, name: str) -> float:
     """``value`` as a finite float, else :class:`InputError` naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise InputError(f"{name} must be a real number; got {value!r}")
@@ -102,7 +102,7 @@ class NoiseModel:
             "rate_random_walk",
             "rate_ramp",
         ):
-            value = _real(getattr(self, name), name)
+            value = real(getattr(self, name), name)
             if value < 0.0:
                 raise InputError(
                     f"{name} must be non-negative (it is the size of a noise term); got {value!r}"
@@ -114,7 +114,7 @@ class NoiseModel:
         values = list(bias.tolist() if isinstance(bias, np.ndarray) else bias)
         if len(values) != 3:
             raise InputError(f"bias must be three numbers (x, y, z); got {len(values)}: {bias!r}")
-        x, y, z = (_real(v, f"bias[{i}]") for i, v in enumerate(values))
+        x, y, z = (real(v, f"bias[{i}]") for i, v in enumerate(values))
         object.__setattr__(self, "bias", (x, y, z))
 
     def terms(self) -> dict[str, float]:
@@ -134,7 +134,7 @@ class NoiseModel:
         }
 
 
-_MICRO_G: Final = 1e-6 * STANDARD_GRAVITY
+MICRO_G: Final = 1e-6 * STANDARD_GRAVITY
 
 CONSUMER_GYRO: Final = NoiseModel(
     random_walk=0.3 * DEG / SQRT_HOUR,  # 0.3 deg/sqrt(h)
@@ -151,8 +151,8 @@ times the floor up to 190 s, where the K line crosses the floor, and rises as ta
 
 CONSUMER_ACCEL: Final = NoiseModel(
     random_walk=0.05 / SQRT_HOUR,  # 0.05 m/s/sqrt(h) = 85 ug/sqrt(Hz)
-    bias_instability=50.0 * _MICRO_G,  # 50 ug
-    rate_random_walk=4.0 * _MICRO_G,  # 4 ug/sqrt(s)
+    bias_instability=50.0 * MICRO_G,  # 50 ug
+    rate_random_walk=4.0 * MICRO_G,  # 4 ug/sqrt(s)
     bias=(0.05, -0.08, 0.03),  # m/s^2, about 5-8 mg
 )
 """A plausible consumer MEMS accelerometer: the defaults of ``imuchar simulate``.
@@ -162,9 +162,10 @@ meets the floor at 6.6 s and the K line crosses it at 207 s.
 """
 
 
-def _sample_count(rate_hz: float, duration_s: float) -> int:
-    rate = _real(rate_hz, "rate_hz")
-    duration = _real(duration_s, "duration_s")
+def sample_count(rate_hz: float, duration_s: float) -> int:
+    """The samples of ``duration_s`` s at ``rate_hz`` Hz, ``round(rate_hz * duration_s)``, >= 2."""
+    rate = real(rate_hz, "rate_hz")
+    duration = real(duration_s, "duration_s")
     if rate <= 0.0:
         raise InputError(f"rate_hz must be positive; got {rate!r}")
     if duration <= 0.0:
@@ -178,7 +179,8 @@ def _sample_count(rate_hz: float, duration_s: float) -> int:
     return n
 
 
-def _root_seed(seed: int | np.random.Generator) -> int:
+def root_seed(seed: int | np.random.Generator) -> int:
+    """The root of the seed tree: ``seed`` (an integer >= 0), or one draw of a Generator."""
     if isinstance(seed, np.random.Generator):
         return int(seed.integers(0, 2**63))
     if isinstance(seed, bool):
@@ -194,19 +196,19 @@ def _root_seed(seed: int | np.random.Generator) -> int:
     return value
 
 
-def _stream(root: int, sensor: Sensor, term: Term | int) -> np.random.Generator:
+def stream(root: int, sensor: Sensor, term: Term | int) -> np.random.Generator:
     """The random generator of one (sensor, term): a fixed child of the root seed.
 
     ``term`` is an IEEE term's key, or an integer key of another random process (the
     departures use keys from 16 up, which no IEEE term has).
     """
-    key = term if isinstance(term, int) else _TERM_KEY[term]
-    sequence = np.random.SeedSequence(root, spawn_key=(_SENSOR_KEY[sensor], key))
+    key = term if isinstance(term, int) else TERM_KEY[term]
+    sequence = np.random.SeedSequence(root, spawn_key=(SENSOR_KEY[sensor], key))
     return np.random.Generator(np.random.PCG64(sequence))
 
 
 @dataclass(frozen=True)
-class _FlickerFilter:
+class FlickerFilter:
     """Kasdin & Walter's 1/f filter cut at ``n_samples`` taps, as a zero-padded half spectrum."""
 
     n_samples: int
@@ -214,7 +216,7 @@ class _FlickerFilter:
     spectrum: npt.NDArray[np.complex128]
 
 
-def _flicker_filter(n: int) -> _FlickerFilter:
+def flicker_filter(n: int) -> FlickerFilter:
     """Kasdin & Walter's (1992) 1/f filter (alpha = 1): h_0 = 1, h_k = h_{k-1} (k - 1/2) / k."""
     h = np.empty(n, dtype=np.float64)
     h[0] = 1.0
@@ -224,11 +226,11 @@ def _flicker_filter(n: int) -> _FlickerFilter:
     del k
     np.cumprod(h, out=h)
     n_fft = scipy.fft.next_fast_len(2 * n - 1, real=True)
-    return _FlickerFilter(n, n_fft, scipy.fft.rfft(h, n_fft))
+    return FlickerFilter(n, n_fft, scipy.fft.rfft(h, n_fft))
 
 
-def _add_flicker(
-    out: FloatArray, scale: float, flicker: _FlickerFilter, rng: np.random.Generator
+def add_flicker(
+    out: FloatArray, scale: float, flicker: FlickerFilter, rng: np.random.Generator
 ) -> None:
     """Add ``scale`` times flicker noise of unit coefficient to ``out`` (shape (n,)).
 
@@ -261,13 +263,13 @@ def _add_flicker(
     out += kept
 
 
-def _draw(
+def draw(
     model: NoiseModel,
     sensor: Sensor,
     n: int,
     rate_hz: float,
     root: int,
-    flicker: _FlickerFilter | None,
+    flicker: FlickerFilter | None,
 ) -> FloatArray:
     """Samples of one sensor, shape (3, n), rad/s or m/s^2 (bias and noise, no gravity)."""
     dt = 1.0 / rate_hz
@@ -276,7 +278,7 @@ def _draw(
     scratch = np.empty(n + 1, dtype=np.float64)
     if model.random_walk > 0.0:
         # White rate noise of two-sided PSD N^2: sd N sqrt(fs).  Allan N^2 / tau.
-        rng = _stream(root, sensor, "N")
+        rng = stream(root, sensor, "N")
         step = model.random_walk * math.sqrt(rate_hz)
         for axis in range(3):
             rng.standard_normal(out=scratch[:n])
@@ -284,7 +286,7 @@ def _draw(
             out[axis] += scratch[:n]
     if model.quantization > 0.0:
         # White angle noise of sd Q, differenced and divided by the period.  Allan 3 Q^2/tau^2.
-        rng = _stream(root, sensor, "Q")
+        rng = stream(root, sensor, "Q")
         for axis in range(3):
             rng.standard_normal(out=scratch)
             step_rate = np.subtract(scratch[1:], scratch[:-1])
@@ -294,12 +296,12 @@ def _draw(
     if model.bias_instability > 0.0:
         if flicker is None:  # pragma: no cover - simulate() passes one whenever B > 0
             raise AssertionError("flicker filter missing")
-        rng = _stream(root, sensor, "B")
+        rng = stream(root, sensor, "B")
         for axis in range(3):
-            _add_flicker(out[axis], model.bias_instability, flicker, rng)
+            add_flicker(out[axis], model.bias_instability, flicker, rng)
     if model.rate_random_walk > 0.0:
         # Cumulative sum of white steps of sd K sqrt(dt): PSD K^2/(2 pi f)^2.  Allan K^2 tau/3.
-        rng = _stream(root, sensor, "K")
+        rng = stream(root, sensor, "K")
         step = model.rate_random_walk * math.sqrt(dt)
         for axis in range(3):
             walk = scratch[:n]
