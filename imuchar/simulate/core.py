@@ -221,45 +221,15 @@ def simulate(
     n = sample_count(rate_hz, duration_s)
     rate = float(rate_hz)
     start = real(t0_s, "t0_s")
-    if gyro is None and accel is None:
-        raise InputError(
-            "simulate needs at least one sensor; pass gyro=NoiseModel(...) "
-            "and/or accel=NoiseModel(...)"
-        )
-    for name, model in (("gyro", gyro), ("accel", accel)):
-        if model is not None and not isinstance(model, NoiseModel):
-            raise InputError(f"{name} must be a NoiseModel or None; got {model!r}")
+    models = _models(gyro, accel)
     root = root_seed(seed)
     chosen_moves = check_moves(moves)
     departures = _check_departures(
         rate, n, gyro, accel, gyro_departures, accel_departures, temperature, chosen_moves
     )
-
-    time_s = np.arange(n, dtype=np.float64)
-    time_s /= rate
-    time_s += start
-    time_s.flags.writeable = False  # shared by both sensors
-    timing = Timing(
-        rate_hz=rate,
-        period_s=1.0 / rate,
-        n_samples=n,
-        duration_s=(n - 1) / rate,
-        rate_from="option",
-    )
-    models: dict[Sensor, NoiseModel] = {}
-    if gyro is not None:
-        models["gyro"] = gyro
-    if accel is not None:
-        models["accel"] = accel
+    time_s, timing = _clock(n, rate, start)
     if not chosen_moves and not any(d.active for d in departures.values()):
-        needs_flicker = any(model.bias_instability > 0.0 for model in models.values())
-        flicker = flicker_filter(n) if needs_flicker else None
-        outs = {
-            sensor: draw(model, sensor, n, rate, root, flicker) for sensor, model in models.items()
-        }
-        del flicker
-        if "accel" in outs and gravity:
-            outs["accel"][2] += STANDARD_GRAVITY
+        outs = _draw_ieee(models, n, rate, root, gravity)
     else:
         outs = _draw_real(models, departures, n, rate, root, temperature, chosen_moves, gravity)
     series = {
@@ -271,6 +241,58 @@ def simulate(
         gyro=series.get("gyro"),
         accel=series.get("accel"),
     )
+
+
+def _models(gyro: object, accel: object) -> dict[Sensor, NoiseModel]:
+    """The sensors to simulate, gyro first, each checked to be a :class:`NoiseModel`; at
+    least one, else :class:`InputError`."""
+    if gyro is None and accel is None:
+        raise InputError(
+            "simulate needs at least one sensor; pass gyro=NoiseModel(...) "
+            "and/or accel=NoiseModel(...)"
+        )
+    models: dict[Sensor, NoiseModel] = {}
+    given: tuple[tuple[Sensor, object], ...] = (("gyro", gyro), ("accel", accel))
+    for name, model in given:
+        if model is None:
+            continue
+        if not isinstance(model, NoiseModel):
+            raise InputError(f"{name} must be a NoiseModel or None; got {model!r}")
+        models[name] = model
+    return models
+
+
+def _clock(n: int, rate_hz: float, t0_s: float) -> tuple[FloatArray, Timing]:
+    """The sample times ``t0_s + k / rate_hz``, s (read-only: the sensors share them), and
+    their :class:`Timing`."""
+    time_s = np.arange(n, dtype=np.float64)
+    time_s /= rate_hz
+    time_s += t0_s
+    time_s.flags.writeable = False  # shared by both sensors
+    timing = Timing(
+        rate_hz=rate_hz,
+        period_s=1.0 / rate_hz,
+        n_samples=n,
+        duration_s=(n - 1) / rate_hz,
+        rate_from="option",
+    )
+    return time_s, timing
+
+
+def _draw_ieee(
+    models: dict[Sensor, NoiseModel], n: int, rate_hz: float, root: int, gravity: bool
+) -> dict[Sensor, FloatArray]:
+    """Every sensor by the IEEE model alone, (3, n) each in rad/s or m/s^2, gravity on
+    accelerometer z if ``gravity``; one flicker filter shared by the sensors."""
+    needs_flicker = any(model.bias_instability > 0.0 for model in models.values())
+    flicker = flicker_filter(n) if needs_flicker else None
+    outs = {
+        sensor: draw(model, sensor, n, rate_hz, root, flicker) for sensor, model in models.items()
+    }
+    del flicker
+    if "accel" in outs and gravity:
+        outs["accel"][2] += STANDARD_GRAVITY
+    return outs
 
 
 def _sensor_truth(model: NoiseModel, departures: Departures | None) -> dict[str, Any]:
