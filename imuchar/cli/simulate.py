@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -15,7 +16,7 @@ from imuchar.units import DATASHEET, DEG, HOUR, SI_LABEL, SQRT_HOUR, STANDARD_GR
 F = TypeVar("F", bound=Callable[..., Any])
 
 if TYPE_CHECKING:
-    from imuchar.simulate import Departures, Move, TemperatureProfile
+    from imuchar.simulate import Departures, Move, NoiseModel, TemperatureProfile
 
     _NumbersParamType = click.ParamType[tuple[float, ...]]  # generic from click 8.2
 else:
@@ -392,14 +393,45 @@ def simulate(
     (--lowpass, --*-tone, --*-lsb, --*-gm, --*-warmup, --temperature with --*-tempco,
     --move-at) are off by default, and the truth file records those asked for.
     """
-    import json
-
-    from imuchar.io import write_log
-    from imuchar.io.atomic import atomic_output
-    from imuchar.simulate import NoiseModel, truth
-    from imuchar.simulate import simulate as simulate_log
-
     target = _output_path(out, "log")
+    table_format, write_options = _write_settings(
+        out, target, fmt, topic, split_topics, encoding, compression, storage
+    )
+    truth_target = _output_path(truth_path or out + ".truth.json", "truth file")
+    if truth_target.resolve() == target.resolve():
+        raise InputError(f"--truth {truth_path} is OUT itself; give the truth file its own name")
+    _check_combinations(oversample, lowpass_hz, temperature_degc, temperature_sine, terms)
+    _check_size(out, rate_hz, duration_s, oversample)
+    departures = {
+        sensor: _departures(
+            sensor, terms, lowpass_hz, lowpass_order, oversample, tempco_reference_degc
+        )
+        for sensor in ("gyro", "accel")
+    }
+    temperature = _temperature(temperature_degc, temperature_sine, duration_s)
+    moves = _moves(move_at, move_duration_s, move_angle_deg)
+    plan = _Plan(
+        rate_hz, duration_s, seed, not no_gravity, _models(terms), departures, temperature, moves
+    )
+    n_samples = plan.write(target, table_format, write_options, truth_target)
+    click.echo(
+        f"wrote {out} ({n_samples} samples at {rate_hz:g} Hz, {n_samples / rate_hz:g} s) "
+        f"and {truth_target}"
+    )
+
+
+def _write_settings(
+    out: str,
+    target: Path,
+    fmt: str | None,
+    topic: str,
+    split_topics: tuple[str, str] | None,
+    encoding: str,
+    compression: str | None,
+    storage: str,
+) -> tuple[str, dict[str, Any]]:
+    """The writer's format for OUT (``--format``, else its suffix) and its keyword arguments;
+    :class:`InputError` for an unknown format or an option that does not apply to it."""
     chosen = fmt or _FORMAT_BY_SUFFIX.get(target.suffix.lower())
     if chosen is None:
         raise InputError(
@@ -426,77 +458,108 @@ def simulate(
             write_options["compression"] = compression
     elif split_topics or compression:
         raise InputError("--split-topics and --compression apply to mcap, bag and ros2 output")
-    table_format = _MESSAGE_FORMAT.get(chosen, chosen)
-    truth_target = _output_path(truth_path or out + ".truth.json", "truth file")
-    if truth_target.resolve() == target.resolve():
-        raise InputError(f"--truth {truth_path} is OUT itself; give the truth file its own name")
+    return _MESSAGE_FORMAT.get(chosen, chosen), write_options
+
+
+def _check_combinations(
+    oversample: int,
+    lowpass_hz: float | None,
+    temperature_degc: tuple[float, ...] | None,
+    temperature_sine: tuple[float, ...] | None,
+    options: dict[str, Any],
+) -> None:
+    """Refuse a departure option given without the one it needs (--oversample without
+    --lowpass, a --*-tempco or --temperature-sine without --temperature)."""
     if oversample != 1 and lowpass_hz is None:
         raise InputError(f"--oversample {oversample} needs --lowpass HZ, the filter to decimate by")
     if temperature_degc is None:
-        for option in ("gyro", "accel"):
-            if terms[f"{option}_tempco"] is not None:
+        for sensor in ("gyro", "accel"):
+            if options[f"{sensor}_tempco"] is not None:
                 raise InputError(
-                    f"--{option}-tempco needs --temperature FROM[:TO], the temperature it follows"
+                    f"--{sensor}-tempco needs --temperature FROM[:TO], the temperature it follows"
                 )
         if temperature_sine is not None:
             raise InputError("--temperature-sine needs --temperature FROM[:TO], its mean")
-    _check_size(out, rate_hz, duration_s, oversample)
-    departures = {
-        sensor: _departures(
-            sensor, terms, lowpass_hz, lowpass_order, oversample, tempco_reference_degc
-        )
-        for sensor in ("gyro", "accel")
-    }
-    temperature = _temperature(temperature_degc, temperature_sine, duration_s)
-    moves = _moves(move_at, move_duration_s, move_angle_deg)
 
-    models = {
+
+def _models(options: dict[str, Any]) -> dict[str, NoiseModel]:
+    """Each sensor's :class:`NoiseModel` from its ``--<sensor>-q`` ... ``-r`` and ``-bias``
+    options (SI)."""
+    from imuchar.simulate import NoiseModel
+
+    return {
         sensor: NoiseModel(
-            quantization=terms[f"{sensor}_Q"],
-            random_walk=terms[f"{sensor}_N"],
-            bias_instability=terms[f"{sensor}_B"],
-            rate_random_walk=terms[f"{sensor}_K"],
-            rate_ramp=terms[f"{sensor}_R"],
-            bias=terms[f"{sensor}_bias"],
+            quantization=options[f"{sensor}_Q"],
+            random_walk=options[f"{sensor}_N"],
+            bias_instability=options[f"{sensor}_B"],
+            rate_random_walk=options[f"{sensor}_K"],
+            rate_ramp=options[f"{sensor}_R"],
+            bias=options[f"{sensor}_bias"],
         )
         for sensor in ("gyro", "accel")
     }
-    log = simulate_log(
-        rate_hz,
-        duration_s,
-        gyro=models["gyro"],
-        accel=models["accel"],
-        gravity=not no_gravity,
-        seed=seed,
-        gyro_departures=departures["gyro"],
-        accel_departures=departures["accel"],
-        temperature=temperature,
-        moves=moves,
-    )
-    write_log(log, target, format=table_format, **write_options)  # type: ignore[arg-type]
 
-    n_samples = log.sensors[0].timing.n_samples
-    record = {
-        "schema": TRUTH_SCHEMA,
-        "rate_hz": rate_hz,
-        "duration_s": n_samples / rate_hz,
-        "seed": seed,
-        "gravity_m_s2": 0.0 if no_gravity else STANDARD_GRAVITY,
-        **truth(
-            models["gyro"],
-            models["accel"],
-            gyro_departures=departures["gyro"],
-            accel_departures=departures["accel"],
-            temperature=temperature,
-            moves=moves,
-        ),
-    }
-    with atomic_output(truth_target) as tmp:
-        tmp.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
-    click.echo(
-        f"wrote {out} ({n_samples} samples at {rate_hz:g} Hz, {n_samples / rate_hz:g} s) "
-        f"and {truth_target}"
-    )
+
+@dataclass(frozen=True)
+class _Plan:
+    """What to simulate, the options turned into the library's arguments: rate, Hz; duration,
+    s; the seed; gravity on or off; each sensor's model and departures; the device's
+    temperature and moves."""
+
+    rate_hz: float
+    duration_s: float
+    seed: int
+    gravity: bool
+    models: dict[str, NoiseModel]
+    departures: dict[str, Departures]
+    temperature: TemperatureProfile | None
+    moves: tuple[Move, ...]
+
+    def write(
+        self, target: Path, table_format: str, write_options: dict[str, Any], truth_target: Path
+    ) -> int:
+        """Simulate, write the log to ``target`` and the truth to ``truth_target`` (JSON,
+        :data:`TRUTH_SCHEMA`); the number of samples written."""
+        import json
+
+        from imuchar.io import write_log
+        from imuchar.io.atomic import atomic_output
+        from imuchar.simulate import simulate as simulate_log
+        from imuchar.simulate import truth
+
+        log = simulate_log(
+            self.rate_hz,
+            self.duration_s,
+            gyro=self.models["gyro"],
+            accel=self.models["accel"],
+            gravity=self.gravity,
+            seed=self.seed,
+            gyro_departures=self.departures["gyro"],
+            accel_departures=self.departures["accel"],
+            temperature=self.temperature,
+            moves=self.moves,
+        )
+        write_log(log, target, format=table_format, **write_options)  # type: ignore[arg-type]
+
+        n_samples = log.sensors[0].timing.n_samples
+        record = {
+            "schema": TRUTH_SCHEMA,
+            "rate_hz": self.rate_hz,
+            "duration_s": n_samples / self.rate_hz,
+            "seed": self.seed,
+            "gravity_m_s2": STANDARD_GRAVITY if self.gravity else 0.0,
+            **truth(
+                self.models["gyro"],
+                self.models["accel"],
+                gyro_departures=self.departures["gyro"],
+                accel_departures=self.departures["accel"],
+                temperature=self.temperature,
+                moves=self.moves,
+            ),
+        }
+        with atomic_output(truth_target) as tmp:
+            tmp.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+        return n_samples
 
 
 def _departures(
