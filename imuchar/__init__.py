@@ -13,12 +13,13 @@ from imuchar.version import __version__
 if TYPE_CHECKING:  # what a user's type checker sees; at run time each loads on first use
     from imuchar.allan.deviation import AllanDeviation, allan_deviation
     from imuchar.allan.taus import tau_grid
-    from imuchar.analysis import analyse_log
+    from imuchar.analysis import AnalysisOptions, analyse_log
     from imuchar.app.compare import analyse_logs
     from imuchar.drift.predict import DriftPrediction, predict_drift
-    from imuchar.errors import ImucharError
+    from imuchar.errors import ImucharError, OptionError
     from imuchar.fit import NoiseFit, NoiseTerm, fit_noise
-    from imuchar.io import read_log
+    from imuchar.io import ReadOptions, read_log
+    from imuchar.notices import Notice
     from imuchar.records import ImuLog, SensorSeries
     from imuchar.simulate import NoiseModel, simulate
 
@@ -30,6 +31,10 @@ _PUBLIC = {
     "NoiseFit": "imuchar.fit",
     "NoiseTerm": "imuchar.fit",
     "read_log": "imuchar.io",
+    "ReadOptions": "imuchar.io",
+    "AnalysisOptions": "imuchar.analysis",
+    "OptionError": "imuchar.errors",
+    "Notice": "imuchar.notices",
     "ImuLog": "imuchar.records",
     "SensorSeries": "imuchar.records",
     "NoiseModel": "imuchar.simulate",
@@ -43,12 +48,16 @@ _PUBLIC = {
 
 __all__ = [
     "AllanDeviation",
+    "AnalysisOptions",
     "DriftPrediction",
     "ImuLog",
     "ImucharError",
     "NoiseFit",
     "NoiseModel",
     "NoiseTerm",
+    "Notice",
+    "OptionError",
+    "ReadOptions",
     "SensorSeries",
     "__version__",
     "allan_deviation",

@@ -2,18 +2,70 @@
 
 Every error that imuchar raises on purpose derives from :class:`ImucharError`; each concrete
 error also inherits the matching built-in so that callers can catch either.  The CLI turns an
-``ImucharError`` into one line on stderr and exit status 1.
+``ImucharError`` into one line on stderr: exit status 2 for an :class:`OptionError` (a usage
+error), 1 for the others.
+
+A message may be a :class:`~imuchar.notices.Message` that names options by their keyword;
+``str(error)`` spells them as Python keywords (``topic='/imu/data'``) and the CLI, through
+:meth:`ImucharError.render`, as its flags.
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
+
+from imuchar.notices import Message, Option, OptionNames, python_names, say
 
 
 class ImucharError(Exception):
     """Root of every error imuchar raises on purpose."""
 
+    def __init__(self, message: str | Message = "", *args: object) -> None:
+        self.message = message
+        super().__init__(message, *args)
+
+    def render(self, names: OptionNames = python_names) -> str:
+        """The message, with each option it names spelled by ``names``."""
+        if isinstance(self.message, Message):
+            return self.message.render(names)
+        return str(self.message)
+
+    def __str__(self) -> str:
+        return self.render()
+
 
 class InputError(ImucharError, ValueError):
     """An input value, option or array that imuchar cannot use."""
+
+
+class OptionError(InputError):
+    """An option's value that is not one imuchar accepts: a usage error.
+
+    Attributes
+    ----------
+    option : str
+        The option's keyword (``estimator``, ``rate_hz``).
+    value : object
+        The value given.
+    problem : str
+        What is wrong with it, or what is accepted (``"give a rate > 0"``).
+    choices : tuple of str
+        The accepted values when they are a list (else empty).
+    """
+
+    def __init__(
+        self, option: str, value: object, problem: str, choices: Sequence[str] = ()
+    ) -> None:
+        self.option, self.value, self.problem = option, value, problem
+        self.choices = tuple(choices)
+        listed = f" (one of {', '.join(self.choices)})" if self.choices else ""
+        super().__init__(
+            say("{option}: {problem}{listed}", option=Option(option, value), problem=problem,
+                listed=listed)
+        )  # fmt: skip
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (type(self), (self.option, self.value, self.problem, self.choices))
 
 
 class LogError(ImucharError, ValueError):

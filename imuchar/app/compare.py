@@ -13,14 +13,14 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from imuchar.analysis import AnalysisOptions
 from imuchar.comparison import Comparison, LogSummary, summarise
-from imuchar.errors import ImucharError, InputError
+from imuchar.errors import ImucharError, InputError, OptionError
+from imuchar.io.options import ReadOptions
 
 #: Suffixes of the files a folder of logs is searched for (ROS 2 bags are folders).
 LOG_SUFFIXES = (".mcap", ".bag", ".db3", ".parquet", ".pq", ".csv", ".txt")
@@ -88,7 +88,7 @@ class _Job:
 
     path: str
     label: str
-    reader: dict[str, Any]
+    reader: ReadOptions
     analysis: AnalysisOptions
     processes: int
     out_dir: str | None
@@ -103,7 +103,7 @@ def _run(job: _Job) -> LogSummary:
     from imuchar.render.allan import to_json_text
 
     try:
-        log = read_log(job.path, **job.reader)
+        log = read_log(job.path, job.reader, processes=job.processes)
         analysis = analyse_log(log, job.analysis, processes=job.processes)
         outputs: list[str] = []
         if job.out_dir is not None:
@@ -133,7 +133,7 @@ def analyse_logs(
     *,
     jobs: int = 1,
     processes: int = 1,
-    reader: dict[str, Any] | None = None,
+    reader: ReadOptions | None = None,
     analysis: AnalysisOptions | None = None,
     out_dir: str | os.PathLike[str] | None = None,
     plot_format: str | None = None,
@@ -150,8 +150,8 @@ def analyse_logs(
     processes : int
         The ``processes`` of :func:`imuchar.read_log` and
         :func:`imuchar.analysis.analyse_log` for each log.
-    reader : dict
-        Keyword arguments of :func:`imuchar.app.read.read_log`, the same for every log.
+    reader : ReadOptions, optional
+        How every log is read (:func:`imuchar.read_log`).
     analysis : AnalysisOptions, optional
         How every log is analysed (:func:`imuchar.analysis.analyse_log`).
     out_dir : path, optional
@@ -168,11 +168,11 @@ def analyse_logs(
         analysed all the same.
     """
     if jobs < 1:
-        raise InputError(f"--jobs {jobs}: give at least 1")
+        raise OptionError("jobs", jobs, "give at least 1")
     names = labels(paths)
     options = AnalysisOptions() if analysis is None else analysis
     work = [
-        _Job(p, n, {**(reader or {}), "processes": processes}, options, processes,
+        _Job(p, n, reader or ReadOptions(), options, processes,
              None if out_dir is None else str(out_dir), plot_format)
         for p, n in zip(paths, names, strict=True)
     ]  # fmt: skip

@@ -15,7 +15,7 @@ from imuchar.cli.options import (
     make_folder,
     write_outputs,
 )
-from imuchar.cli.reader_options import reader_kwargs, reader_options
+from imuchar.cli.reader_options import read_options, reader_options
 from imuchar.errors import InputError, RecordTooShortError
 
 if TYPE_CHECKING:  # numpy stays out of `imuchar --help`
@@ -226,7 +226,7 @@ def allan(
         check_output(path)
     check_output(plot_path, PLOT_FORMATS)
     processes = jobs or cpus()
-    data = read_log(log, processes=processes, **reader_kwargs(reader))
+    data = read_log(log, read_options(reader), processes=processes, progress=True)
 
     from imuchar.app.channels import analyse_log
     from imuchar.render.allan import (
@@ -300,8 +300,6 @@ def _many(
     check_output(plot_path, PLOT_FORMATS)
     if out_dir is not None:
         make_folder(out_dir, "--out-dir")
-    kwargs = reader_kwargs(reader)
-    kwargs["progress"] = False  # one bar per log would interleave
 
     def report(summary: LogSummary) -> None:
         if summary.error is not None:
@@ -314,8 +312,9 @@ def _many(
     if plot_path and out_dir:
         plot_format = plot_path.rsplit(".", 1)[-1].lower()
     comparison = analyse_logs(
-        paths, jobs=jobs or 1, processes=cpus() if jobs in (None, 1) else 1, reader=kwargs,
-        analysis=options, out_dir=out_dir, plot_format=plot_format, on_done=report,
+        paths, jobs=jobs or 1, processes=cpus() if jobs in (None, 1) else 1,
+        reader=read_options(reader), analysis=options, out_dir=out_dir, plot_format=plot_format,
+        on_done=report,
     )  # fmt: skip
     click.echo(comparison_table(comparison), nl=False)
     texts = {}

@@ -9,18 +9,22 @@ import sys
 import click
 
 from imuchar import __version__
-from imuchar.errors import ImucharError, caused_by_interrupt
+from imuchar.errors import ImucharError, OptionError, caused_by_interrupt
 
 
 class _Group(click.Group):
-    """Turns an :class:`ImucharError` into one line on stderr and exit status 1."""
+    """Turns an :class:`ImucharError` into one line on stderr, options spelled as the flags
+    of the command that ran; exit status 2 for an :class:`OptionError` (a usage error), else 1."""
 
     def invoke(self, ctx: click.Context) -> object:
         try:
             return super().invoke(ctx)
         except ImucharError as exc:
-            click.echo(f"imuchar: error: {exc}", err=True)
-            sys.exit(1)
+            from imuchar.cli.names import flag_names
+
+            command = self.commands.get(ctx.invoked_subcommand or "")
+            click.echo(f"imuchar: error: {exc.render(flag_names(command))}", err=True)
+            sys.exit(2 if isinstance(exc, OptionError) else 1)
         except KeyboardInterrupt as exc:  # a ReadInterrupted says how far the read got
             click.echo(f"imuchar: {str(exc) or 'interrupted'}", err=True)
             sys.exit(130)

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import click
 
 from imuchar.cli.options import PLOT_FORMATS, check_output, cpus, write_outputs
-from imuchar.cli.reader_options import reader_kwargs, reader_options
+from imuchar.cli.reader_options import read_options, reader_options
 
 if TYPE_CHECKING:
     from imuchar.spectra import LogSpectra
@@ -46,7 +46,7 @@ def spectra_of(
     from imuchar.app.read import read_log
     from imuchar.spectra import log_spectra
 
-    data = read_log(log, processes=cpus(), **reader_kwargs(reader))
+    data = read_log(log, read_options(reader), processes=cpus(), progress=True)
     return log_spectra(data, segment_length=segment_length, flatness=flatness, allan=allan)
 
 

@@ -32,6 +32,7 @@ def _columns(text: str | None, option: str) -> tuple[str, ...] | None:
 
 
 if TYPE_CHECKING:
+    from imuchar.io.options import ReadOptions
     from imuchar.records import Sensor
 
     _StrParamType = click.ParamType[str]  # generic from click 8.2
@@ -138,22 +139,23 @@ def reader_options(func: F) -> F:
     return func
 
 
-def reader_kwargs(values: dict[str, Any]) -> dict[str, Any]:
-    """The keyword arguments of :func:`imuchar.read_log` from the parsed options."""
-    return {
-        "time_column": values["time_column"],
-        "gyro_columns": _columns(values["gyro_columns"], "--gyro-columns"),
-        "accel_columns": _columns(values["accel_columns"], "--accel-columns"),
-        "gyro_unit": values["gyro_unit"],
-        "accel_unit": values["accel_unit"],
-        "gyro_scale": values.get("gyro_scale"),
-        "accel_scale": values.get("accel_scale"),
-        "rate_hz": values["rate_hz"],
-        "time_unit": values["time_unit"],
-        "topic": values["topic"],
-        "gyro_topic": values["gyro_topic"],
-        "accel_topic": values["accel_topic"],
-        "time": values["time_source"],
-        "sensor": values.get("sensor"),
-        "progress": True,
-    }
+def read_options(values: dict[str, Any]) -> ReadOptions:
+    """The :class:`~imuchar.io.ReadOptions` of the parsed options."""
+    from imuchar.io.options import ReadOptions
+
+    return ReadOptions(
+        time_column=values["time_column"],
+        gyro_columns=_columns(values["gyro_columns"], "--gyro-columns"),
+        accel_columns=_columns(values["accel_columns"], "--accel-columns"),
+        gyro_unit=values["gyro_unit"],
+        accel_unit=values["accel_unit"],
+        gyro_scale=values.get("gyro_scale"),
+        accel_scale=values.get("accel_scale"),
+        rate_hz=values["rate_hz"],
+        time_unit=values["time_unit"],
+        topic=values["topic"],
+        gyro_topic=values["gyro_topic"],
+        accel_topic=values["accel_topic"],
+        time=values["time_source"],
+        sensor=values.get("sensor"),
+    )

@@ -1,8 +1,8 @@
 """Reading and writing logs: one :func:`read_log` for every format, chosen from the content.
 
 To read a new format, write its module with a reader ``read_xxx(path, **options) -> ImuLog``
-and add one :class:`LogFormat` row to :data:`FORMATS`, more specific formats first (CSV, which
-claims any text, stays last).
+(keywords named as the fields of :class:`ReadOptions`) and add one :class:`LogFormat` row to
+:data:`FORMATS`, more specific formats first (CSV, which claims any text, stays last).
 """
 
 from __future__ import annotations
@@ -12,17 +12,23 @@ import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from imuchar.errors import InputError, LogError, LogFormatError
+from imuchar.errors import InputError, LogError, LogFormatError, OptionError
 from imuchar.io.files import require_file
+from imuchar.io.options import MESSAGE_ONLY, TABLE_ONLY, ReadOptions
 from imuchar.io.timing import TimeAnalysis, analyse_time
 from imuchar.io.writer import write_log
+from imuchar.notices import Option, say
 from imuchar.records import ImuLog
+
+if TYPE_CHECKING:
+    from imuchar.io.messages import Parts, ProgressFactory
 
 __all__ = [
     "FORMATS",
     "LogFormat",
+    "ReadOptions",
     "TimeAnalysis",
     "analyse_time",
     "detect_format",
@@ -51,9 +57,6 @@ class LogFormat:
         of a file, or is None for a directory.
     read : callable ``(path, **options) -> ImuLog``
         The reader.
-    options : frozenset of str
-        The keyword options the reader takes (:data:`TABLE_OPTIONS` or
-        :data:`MESSAGE_OPTIONS`).
     """
 
     name: str
@@ -61,7 +64,6 @@ class LogFormat:
     suffixes: tuple[str, ...]
     probe: Callable[[Path, bytes | None], bool]
     read: Callable[..., ImuLog]
-    options: frozenset[str]
 
     def __str__(self) -> str:
         return f"{self.description} ({', '.join(self.suffixes)})"
@@ -93,18 +95,6 @@ def _not_utf8(head: bytes) -> str | None:
     return None
 
 
-#: Options of the CSV and Parquet readers.
-TABLE_OPTIONS = frozenset(
-    {"time_column", "gyro_columns", "accel_columns", "gyro_unit", "accel_unit", "rate_hz",
-     "time_unit", "sensor", "gyro_scale", "accel_scale"}
-)  # fmt: skip
-#: Options of the MCAP and ROS bag readers.
-MESSAGE_OPTIONS = frozenset(
-    {"topic", "gyro_topic", "accel_topic", "time", "progress", "gyro_unit", "accel_unit", "sensor",
-     "parts", "gyro_scale", "accel_scale"}
-)  # fmt: skip
-_OPTION_NAME = {"rate_hz": "--rate", "time": "--time", "progress": "progress"}
-
 MCAP_MAGIC = b"\x89MCAP0\r\n"
 ROS1_MAGIC = b"#ROSBAG V2.0\n"
 SQLITE_MAGIC = b"SQLite format 3\x00"
@@ -127,14 +117,14 @@ def _is_ros2(path: Path, head: bytes | None) -> bool:
     return head.startswith(SQLITE_MAGIC)
 
 
-def read_csv(path: str | os.PathLike[str], **options: Any) -> ImuLog:
+def _read_csv(path: str | os.PathLike[str], **options: Any) -> ImuLog:
     """Read a CSV log (see :func:`imuchar.io.csv_reader.read_csv`); pandas loads on first use."""
     from imuchar.io.csv_reader import read_csv as read
 
     return read(path, **options)
 
 
-def read_parquet(path: str | os.PathLike[str], **options: Any) -> ImuLog:
+def _read_parquet(path: str | os.PathLike[str], **options: Any) -> ImuLog:
     """Read a Parquet log (see :func:`imuchar.io.parquet_reader.read_parquet`)."""
     from imuchar.io.parquet_reader import read_parquet as read
 
@@ -152,13 +142,12 @@ def _read_messages(name: str) -> Callable[..., ImuLog]:
 
 
 FORMATS: tuple[LogFormat, ...] = (
-    LogFormat("mcap", "MCAP", (".mcap",), _is_mcap, _read_messages("mcap"), MESSAGE_OPTIONS),
-    LogFormat("ros1", "ROS 1 bag", (".bag",), _is_ros1, _read_messages("ros1"), MESSAGE_OPTIONS),
+    LogFormat("mcap", "MCAP", (".mcap",), _is_mcap, _read_messages("mcap")),
+    LogFormat("ros1", "ROS 1 bag", (".bag",), _is_ros1, _read_messages("ros1")),
     LogFormat("ros2", "ROS 2 bag (folder or .db3)", (".db3", "/"), _is_ros2,
-              _read_messages("ros2"), MESSAGE_OPTIONS),
-    LogFormat("parquet", "Parquet", (".parquet", ".pq"), _is_parquet, read_parquet,
-              TABLE_OPTIONS),
-    LogFormat("csv", "CSV text", (".csv", ".txt"), _is_text, read_csv, TABLE_OPTIONS),
+              _read_messages("ros2")),
+    LogFormat("parquet", "Parquet", (".parquet", ".pq"), _is_parquet, _read_parquet),
+    LogFormat("csv", "CSV text", (".csv", ".txt"), _is_text, _read_csv),
 )  # fmt: skip
 """The formats read, in probing order."""
 
@@ -219,23 +208,29 @@ def detect_format(path: str | os.PathLike[str]) -> LogFormat:
     )
 
 
-def read_log(path: str | os.PathLike[str], *, format: str | None = None, **options: Any) -> ImuLog:
+def read_log(
+    path: str | os.PathLike[str],
+    options: ReadOptions | None = None,
+    *,
+    format: str | None = None,
+    progress: ProgressFactory | None = None,
+    parts: Parts | None = None,
+) -> ImuLog:
     """Read a log in any format imuchar reads.
 
     Parameters
     ----------
     path : str or path-like
         The log.
+    options : ReadOptions, optional
+        Where the samples are and in which units (default: found from the log).  An option
+        of the other kind of log (``topic`` for a CSV) is an :class:`OptionError`.
     format : str, optional
         A :attr:`LogFormat.name` (``csv``, ``parquet``...) to skip the detection.
-    **options
-        Passed to the reader: for CSV and Parquet, ``time_column``, ``gyro_columns``,
-        ``accel_columns``, ``gyro_unit``, ``accel_unit``, ``gyro_scale``, ``accel_scale``,
-        ``rate_hz``, ``time_unit`` (see :func:`imuchar.io.csv_reader.read_csv`); for ROS and
-        MCAP logs, ``topic``, ``gyro_topic``, ``accel_topic``, ``time``, ``gyro_unit``,
-        ``accel_unit``, ``gyro_scale``, ``accel_scale``, ``sensor``, ``progress`` and
-        ``parts`` (see :func:`imuchar.io.bags.read_container`;
-        :func:`imuchar.app.read.read_log` reads on every CPU, with a bar).
+    progress, parts : optional
+        ROS and MCAP logs: a progress bar factory, and the parts to read at once (see
+        :func:`imuchar.io.bags.read_container`; :func:`imuchar.app.read.read_log` reads on
+        every CPU, with a bar).  Tables are read in one piece, without a bar.
 
     Returns
     -------
@@ -249,7 +244,7 @@ def read_log(path: str | os.PathLike[str], *, format: str | None = None, **optio
 
     Examples
     --------
-    >>> log = read_log("still.csv", gyro_unit="deg/s")  # doctest: +SKIP
+    >>> log = read_log("still.csv", ReadOptions(gyro_unit="deg/s"))  # doctest: +SKIP
     >>> log.gyro.timing.rate_hz  # doctest: +SKIP
     200.0
     """
@@ -258,26 +253,26 @@ def read_log(path: str | os.PathLike[str], *, format: str | None = None, **optio
     else:
         named = {f.name: f for f in FORMATS}
         if format not in named:
-            raise InputError(f"{path}: unknown format {format!r}; use one of {', '.join(named)}")
+            raise OptionError("format", format, "unknown format", tuple(named))
         reader = named[format]
-    own = {k: v for k, v in options.items() if k in reader.options and v is not None}
-    for key, value in options.items():
-        if key in reader.options or value is None:
-            continue
-        if key not in TABLE_OPTIONS | MESSAGE_OPTIONS:
-            raise InputError(f"read_log: unknown option {key!r}")
-        if key in ("progress", "parts"):  # a table is read in one process, without a bar
-            continue
-        flag = _OPTION_NAME.get(key, "--" + key.replace("_", "-"))
-        kind = "ROS and MCAP logs" if key in MESSAGE_OPTIONS else "CSV and Parquet logs"
-        raise InputError(f"{path}: {flag} applies to {kind}, and this is {reader.description}")
-    if reader.options is TABLE_OPTIONS:
-        sensor = own.pop("sensor", None)
+    options = options or ReadOptions()
+    own = options.given()
+    table = reader.name in ("csv", "parquet")
+    foreign = sorted(set(own) & (MESSAGE_ONLY if table else TABLE_ONLY))
+    if foreign:
+        kind = "ROS and MCAP logs" if table else "CSV and Parquet logs"
+        raise InputError(
+            say("{path}: {option} applies to {kind}, and this is {description}", path=str(path),
+                option=Option(foreign[0]), kind=kind, description=reader.description)
+        )  # fmt: skip
+    sensor = options.sensor
+    own.pop("sensor", None)
+    if table:
         if reader.name == "parquet":
             _check_parquet_memory(path, one_sensor=sensor is not None)
         log = reader.read(path, **own)
         return log if sensor is None else _one_sensor(log, sensor, str(path))
-    return reader.read(path, **own)
+    return reader.read(path, sensor=sensor, progress=progress, parts=parts, **own)
 
 
 def _check_parquet_memory(path: str | os.PathLike[str], *, one_sensor: bool) -> None:
@@ -294,13 +289,14 @@ def _check_parquet_memory(path: str | os.PathLike[str], *, one_sensor: bool) -> 
 
 
 def _one_sensor(log: ImuLog, sensor: str, label: str) -> ImuLog:
-    """``log`` with only ``sensor`` (``--sensor``)."""
+    """``log`` with only ``sensor``."""
     import dataclasses
 
-    if sensor not in ("gyro", "accel"):
-        raise InputError(f"--sensor {sensor!r}: use gyro or accel")
     if getattr(log, sensor) is None:
-        raise InputError(f"{label} has no {sensor} samples; leave out --sensor {sensor}")
+        raise InputError(
+            say("{label} has no {sensor} samples; leave out {option}", label=label, sensor=sensor,
+                option=Option("sensor", sensor))
+        )  # fmt: skip
     if sensor == "gyro":
         return dataclasses.replace(log, accel=None)
     return dataclasses.replace(log, gyro=None)

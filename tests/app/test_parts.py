@@ -14,7 +14,7 @@ from mcap.reader import make_reader
 from imuchar.app import forked
 from imuchar.app.read import read_log
 from imuchar.errors import LogError
-from imuchar.io import write_log
+from imuchar.io import ReadOptions, write_log
 from imuchar.io.mcap import McapContainer
 from imuchar.records import ImuLog, SensorSeries
 from imuchar.simulate import NoiseModel, simulate
@@ -168,8 +168,14 @@ def test_messy_stamps_and_separate_topics_in_parts(tmp_path: Path, copies: list[
     apart = write_log(mixed, tmp_path / "rs.mcap", gyro_topic="/gyro", accel_topic="/accel",
                       chunk_size=1 << 14)  # fmt: skip
     topics = {"gyro_topic": "/gyro", "accel_topic": "/accel"}
-    _assert_same(read_log(apart, processes=1, **topics), read_log(apart, processes=3, **topics))
-    _assert_same(read_log(messy, processes=1, time="log"), read_log(messy, processes=2, time="log"))
+    _assert_same(
+        read_log(apart, ReadOptions(**topics), processes=1),
+        read_log(apart, ReadOptions(**topics), processes=3),
+    )
+    _assert_same(
+        read_log(messy, ReadOptions(time="log"), processes=1),
+        read_log(messy, ReadOptions(time="log"), processes=2),
+    )
     assert len(copies) == 1 + 2 + 1
 
 

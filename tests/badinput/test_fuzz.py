@@ -22,7 +22,7 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from imuchar.errors import ImucharError
-from imuchar.io import read_log, write_log
+from imuchar.io import ReadOptions, read_log, write_log
 from imuchar.io.info import describe_log
 from imuchar.simulate import NoiseModel, simulate
 
@@ -195,7 +195,7 @@ def test_csv_text_gives_a_log_or_an_imuchar_error(scratch: Path, text: str) -> N
     _answers(path)
     for rate in (None, 100.0):
         with watchdog(), contextlib.suppress(ImucharError):
-            read_log(path, rate_hz=rate)
+            read_log(path, ReadOptions(rate_hz=rate))
 
 
 def test_the_watchdog_bites() -> None:

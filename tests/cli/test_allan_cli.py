@@ -185,9 +185,9 @@ def test_jobs_is_the_processes_of_one_log_and_the_logs_at_once_of_several(
     seen: list[tuple[str, int]] = []
     real_read, real_analyse = imuchar.app.read.read_log, imuchar.app.channels.analyse_log
 
-    def read_log(path: object, **kw: object) -> object:
+    def read_log(path: object, options: object = None, **kw: object) -> object:
         seen.append(("read", int(kw["processes"])))  # type: ignore[call-overload]
-        return real_read(path, **kw)  # type: ignore[arg-type]
+        return real_read(path, options, **kw)  # type: ignore[arg-type]
 
     def analyse_log(log: object, options: object = None, **kw: object) -> object:
         seen.append(("analyse", int(kw["processes"])))  # type: ignore[call-overload]

@@ -13,7 +13,7 @@ from click.testing import CliRunner
 from imuchar.analysis import analyse_log
 from imuchar.cli.main import cli
 from imuchar.errors import InputError
-from imuchar.io import read_log, write_log
+from imuchar.io import ReadOptions, read_log, write_log
 from imuchar.records import ImuLog, SensorSeries
 from imuchar.simulate import NoiseModel, simulate
 
@@ -44,7 +44,7 @@ def test_mcap_round_trip_is_exact(tmp_path: Path) -> None:
     np.testing.assert_allclose(back.gyro.time_s, log.gyro.time_s, rtol=0, atol=1e-6)
     # Epoch stamps in float64 s are 0.24 us apart: the refined period is still right.
     assert back.gyro.timing.rate_hz == pytest.approx(100.0, rel=1e-8)
-    via_log_time = read_log(path, time="log")
+    via_log_time = read_log(path, ReadOptions(time="log"))
     assert via_log_time.source.time_source == "log"
     assert via_log_time.gyro is not None
     np.testing.assert_allclose(via_log_time.gyro.time_s - back.gyro.time_s, 1e-3, atol=1e-6)
@@ -84,13 +84,13 @@ def test_separate_gyro_and_accel_topics_at_different_rates(tmp_path: Path) -> No
     with pytest.raises(InputError, match="geometry_msgs/Vector3Stamped") as info:
         read_log(path)
     assert "--gyro-topic" in str(info.value)
-    back = read_log(path, gyro_topic="/gyro", accel_topic="/accel")
+    back = read_log(path, ReadOptions(gyro_topic="/gyro", accel_topic="/accel"))
     assert back.gyro is not None and back.accel is not None
     assert back.gyro.timing.rate_hz == pytest.approx(200.0, rel=1e-8)
     assert back.accel.timing.rate_hz == pytest.approx(50.0, rel=1e-8)
     np.testing.assert_array_equal(back.accel.data, slow.accel.data)  # type: ignore[union-attr]
     assert back.source.topic == "gyro=/gyro, accel=/accel"
-    only_gyro = read_log(path, gyro_topic="/gyro")
+    only_gyro = read_log(path, ReadOptions(gyro_topic="/gyro"))
     assert only_gyro.accel is None
 
 
@@ -98,13 +98,13 @@ def test_topic_choice_lists_candidates(tmp_path: Path) -> None:
     log = _log(seconds=10.0)
     path = write_log(log, tmp_path / "two.mcap", gyro_topic="/g", accel_topic="/a")
     with pytest.raises(InputError, match="no topic '/nope'"):
-        read_log(path, gyro_topic="/nope")
+        read_log(path, ReadOptions(gyro_topic="/nope"))
     with pytest.raises(InputError, match="needs sensor_msgs/msg/Imu"):
-        read_log(path, topic="/g")
+        read_log(path, ReadOptions(topic="/g"))
     with pytest.raises(InputError, match="--topic reads one"):
-        read_log(path, topic="/g", gyro_topic="/g")
-    with pytest.raises(InputError, match="--time-column applies to CSV and Parquet"):
-        read_log(path, gyro_topic="/g", accel_topic="/a", time_column="t")
+        read_log(path, ReadOptions(topic="/g", gyro_topic="/g"))
+    with pytest.raises(InputError, match="time_column applies to CSV and Parquet"):
+        read_log(path, ReadOptions(gyro_topic="/g", accel_topic="/a", time_column="t"))
 
 
 @pytest.mark.parametrize("suffix", [".mcap", ".bag"])
@@ -116,18 +116,18 @@ def test_a_driver_that_logs_deg_s_and_g_is_converted_on_request(
     log = _log(seconds=5.0)
     assert log.gyro is not None and log.accel is not None
     path = write_log(log, tmp_path / f"raw{suffix}")
-    back = read_log(path, gyro_unit="deg/s", accel_unit="g")
+    back = read_log(path, ReadOptions(gyro_unit="deg/s", accel_unit="g"))
     assert back.gyro is not None and back.accel is not None
     np.testing.assert_allclose(back.gyro.data, log.gyro.data * np.pi / 180.0, rtol=1e-15)
     np.testing.assert_allclose(back.accel.data, log.accel.data * 9.80665, rtol=1e-15)
-    milli = read_log(path, gyro_unit="mrad/s", gyro_scale=2.0, accel_unit="mg")
+    milli = read_log(path, ReadOptions(gyro_unit="mrad/s", gyro_scale=2.0, accel_unit="mg"))
     assert milli.gyro is not None and milli.accel is not None
     np.testing.assert_allclose(milli.gyro.data, log.gyro.data * 2e-3, rtol=1e-15)
     np.testing.assert_allclose(milli.accel.data, log.accel.data * 9.80665e-3, rtol=1e-15)
     with pytest.raises(InputError, match=r"--gyro-unit 'm/s' is not an angular rate"):
-        read_log(path, gyro_unit="m/s")
+        read_log(path, ReadOptions(gyro_unit="m/s"))
     with pytest.raises(InputError, match=r"--accel-scale must be a finite number other than 0"):
-        read_log(path, accel_scale=0.0)
+        read_log(path, ReadOptions(accel_scale=0.0))
 
 
 def test_messy_stamps_are_sorted_deduplicated_and_gaps_found(tmp_path: Path) -> None:
@@ -260,7 +260,7 @@ def test_sqlite3_bag_with_zero_header_stamps_is_read_again_with_its_log_times(
     ]
     assert log.gyro is not None and log.gyro.timing.rate_hz == pytest.approx(250.0)
     assert log.gyro.data.shape == (3000, 3)
-    direct = read_log(path, time="log")
+    direct = read_log(path, ReadOptions(time="log"))
     np.testing.assert_array_equal(direct.gyro.time_s, log.gyro.time_s)  # type: ignore[union-attr]
 
 

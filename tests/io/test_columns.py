@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from imuchar.errors import InputError, LogError
-from imuchar.io import read_log
+from imuchar.errors import InputError, LogError, OptionError
+from imuchar.io import ReadOptions, read_log
 from tests.io.helpers import G, gyro_of, message, samples, stamped, write_csv
 
 # --- column detection and units ------------------------------------------------------------
@@ -62,12 +62,17 @@ def test_explicit_columns_override_detection(tmp_path: Path) -> None:
     rows = stamped()
     names = ["clock", "p", "q", "r", "u", "v", "w"]
     path = write_csv(tmp_path / "log.csv", names, rows)
-    log = read_log(path, time_column="clock", gyro_columns=("p", "q", "r"), accel_columns="u,v,w")
+    log = read_log(
+        path, ReadOptions(time_column="clock", gyro_columns=("p", "q", "r"), accel_columns="u,v,w")
+    )
     assert log.gyro is not None and log.accel is not None
     np.testing.assert_array_equal(log.accel.data, rows[:, 4:7])
     assert log.source.time_source == "column:clock"
     # matching ignores case and surrounding spaces
-    assert read_log(path, time_column=" CLOCK", gyro_columns=["P", "Q", "R"]).gyro is not None
+    assert (
+        read_log(path, ReadOptions(time_column=" CLOCK", gyro_columns=["P", "Q", "R"])).gyro
+        is not None
+    )
 
 
 def test_incomplete_and_duplicate_families_warn(tmp_path: Path) -> None:
@@ -81,7 +86,7 @@ def test_incomplete_and_duplicate_families_warn(tmp_path: Path) -> None:
 def test_deg_s_and_g_options_convert_to_si(tmp_path: Path) -> None:
     rows = stamped()
     path = write_csv(tmp_path / "log.csv", ["t", "gx", "gy", "gz", "ax", "ay", "az"], rows)
-    log = read_log(path, gyro_unit="deg/s", accel_unit="g")
+    log = read_log(path, ReadOptions(gyro_unit="deg/s", accel_unit="g"))
     assert log.gyro is not None and log.accel is not None
     np.testing.assert_allclose(log.gyro.data, np.deg2rad(rows[:, 1:4]), rtol=1e-15)
     np.testing.assert_allclose(log.accel.data, rows[:, 4:7] * G, rtol=1e-15)
@@ -125,9 +130,9 @@ def test_unit_in_name_conflicting_with_option_is_an_error(tmp_path: Path) -> Non
     names = ["t", "gx [deg/s]", "gy [deg/s]", "gz [deg/s]"]
     path = write_csv(tmp_path / "log.csv", names, stamped()[:, :4])
     with pytest.raises(LogError, match="say deg/s but --gyro-unit is rad/s") as info:
-        read_log(path, gyro_unit="rad/s")
+        read_log(path, ReadOptions(gyro_unit="rad/s"))
     assert str(path) in message(info)
-    assert read_log(path, gyro_unit="deg/s").gyro is not None
+    assert read_log(path, ReadOptions(gyro_unit="deg/s")).gyro is not None
 
 
 def test_unknown_unit_in_a_name_is_an_error(tmp_path: Path) -> None:
@@ -136,7 +141,7 @@ def test_unknown_unit_in_a_name_is_an_error(tmp_path: Path) -> None:
     with pytest.raises(LogError, match=r"unit 'bogus/s'.*--gyro-unit with a unit such as") as info:
         read_log(path)
     assert str(path) in message(info)
-    log = read_log(path, gyro_unit="deg/s")  # the option says what the unit is
+    log = read_log(path, ReadOptions(gyro_unit="deg/s"))  # the option says what the unit is
     np.testing.assert_allclose(gyro_of(log).data, np.deg2rad(stamped()[:, 1:4]), rtol=1e-15)
 
 
@@ -156,12 +161,12 @@ def test_no_usable_columns_lists_what_was_found(tmp_path: Path) -> None:
 def test_named_column_that_does_not_exist(tmp_path: Path) -> None:
     path = write_csv(tmp_path / "log.csv", ["t", "gx", "gy", "gz"], np.ones((5, 4)))
     with pytest.raises(LogError, match=r"no column 'wx' .*--gyro-columns X,Y,Z") as info:
-        read_log(path, gyro_columns=("wx", "wy", "wz"))
+        read_log(path, ReadOptions(gyro_columns=("wx", "wy", "wz")))
     assert str(path) in message(info)
     with pytest.raises(LogError, match=r"no column 'clock'.*--time-column NAME"):
-        read_log(path, time_column="clock")
+        read_log(path, ReadOptions(time_column="clock"))
     with pytest.raises(InputError, match="--gyro-columns needs one to three column names"):
-        read_log(path, gyro_columns=("gx", "gy", "gz", "t"))
+        read_log(path, ReadOptions(gyro_columns=("gx", "gy", "gz", "t")))
 
 
 @pytest.mark.parametrize(
@@ -172,15 +177,32 @@ def test_named_column_that_does_not_exist(tmp_path: Path) -> None:
         ({"accel_unit": "kg"}, r"--accel-unit 'kg' is not an acceleration"),
         ({"gyro_scale": 0.0}, r"--gyro-scale must be a finite number other than 0"),
         ({"gyro_columns": ("gx", "GX")}, r"--gyro-columns names the column 'GX' more than once"),
-        ({"rate_hz": -3.0}, "--rate must be a positive number"),
-        ({"rate_hz": "fast"}, "--rate must be a positive number"),
     ],
 )
 def test_bad_options(tmp_path: Path, options: dict[str, Any], option: str) -> None:
     path = write_csv(tmp_path / "log.csv", ["t", "gx", "gy", "gz"], stamped()[:, :4])
     with pytest.raises(InputError, match=option) as info:
-        read_log(path, **options)
+        read_log(path, ReadOptions(**options))
     assert str(path) in message(info)
+
+
+@pytest.mark.parametrize(
+    ("options", "said"),
+    [
+        ({"rate_hz": -3.0}, "rate_hz=-3.0: give a positive number of Hz"),
+        ({"rate_hz": "fast"}, "rate_hz='fast': give a positive number of Hz"),
+        ({"time_unit": "min"}, r"time_unit='min': not a choice \(one of s, ms, us, ns\)"),
+        ({"sensor": "mag"}, r"sensor='mag': not a choice \(one of gyro, accel\)"),
+        ({"time": "gps"}, r"time='gps': not a choice \(one of header, log\)"),
+    ],
+)
+def test_options_out_of_their_range_are_usage_errors_naming_the_keyword(
+    options: dict[str, Any], said: str
+) -> None:
+    with pytest.raises(OptionError, match=said) as info:
+        ReadOptions(**options)
+    assert info.value.option == next(iter(options))
+    assert info.value.value == next(iter(options.values()))
 
 
 # --- fewer than three axes, and units beyond rad/s, deg/s, m/s^2, g ------------------------
@@ -197,8 +219,8 @@ def test_a_single_axis_is_read_and_named_by_its_axis(tmp_path: Path) -> None:
     # named with the option: the name says the axis, else the first one (x)
     names = ["t", "gz", "rate"]
     path = write_csv(tmp_path / "named.csv", names, rows[:, :3])
-    assert gyro_of(read_log(path, gyro_columns="gz")).channel_names == ("gyro_z",)
-    assert gyro_of(read_log(path, gyro_columns=["rate"])).channel_names == ("gyro_x",)
+    assert gyro_of(read_log(path, ReadOptions(gyro_columns="gz"))).channel_names == ("gyro_z",)
+    assert gyro_of(read_log(path, ReadOptions(gyro_columns=["rate"]))).channel_names == ("gyro_x",)
 
 
 def test_two_axes_are_read_in_their_order(tmp_path: Path) -> None:
@@ -208,7 +230,7 @@ def test_two_axes_are_read_in_their_order(tmp_path: Path) -> None:
     assert gyro_of(log).channel_names == ("gyro_y", "gyro_z")
     assert log.accel is not None and log.accel.channel_names == ("accel_x", "accel_y", "accel_z")
     np.testing.assert_array_equal(gyro_of(log).data, rows[:, 1:3])
-    given = read_log(tmp_path / "log.csv", gyro_columns="gz,gy")
+    given = read_log(tmp_path / "log.csv", ReadOptions(gyro_columns="gz,gy"))
     assert gyro_of(given).channel_names == ("gyro_z", "gyro_y")
     np.testing.assert_array_equal(gyro_of(given).data, rows[:, [2, 1]])
 
@@ -224,12 +246,12 @@ def test_a_complete_family_is_preferred_to_a_partial_one(tmp_path: Path) -> None
 def test_a_column_named_twice_is_refused_in_one_line(tmp_path: Path) -> None:
     path = write_csv(tmp_path / "log.csv", ["t", "gyro_x", "gyro_y", "gyro_z"], stamped()[:, :4])
     with pytest.raises(InputError) as info:
-        read_log(path, gyro_columns="gyro_x,gyro_x,gyro_x")
+        read_log(path, ReadOptions(gyro_columns="gyro_x,gyro_x,gyro_x"))
     text = message(info)
     assert str(path) in text and "--gyro-columns names the column 'gyro_x' more than once" in text
     assert "give each axis its own column" in text
     with pytest.raises(InputError, match="named for both the gyro and the accelerometer"):
-        read_log(path, gyro_columns="gyro_x", accel_columns="gyro_x,gyro_y")
+        read_log(path, ReadOptions(gyro_columns="gyro_x", accel_columns="gyro_x,gyro_y"))
 
 
 @pytest.mark.parametrize(
@@ -245,7 +267,7 @@ def test_a_column_named_twice_is_refused_in_one_line(tmp_path: Path) -> None:
 def test_gyro_units_that_pint_reads(tmp_path: Path, unit: str, per_unit: float) -> None:
     rows = stamped()
     path = write_csv(tmp_path / "log.csv", ["t", "gx", "gy", "gz"], rows[:, :4])
-    log = read_log(path, gyro_unit=unit)
+    log = read_log(path, ReadOptions(gyro_unit=unit))
     np.testing.assert_allclose(gyro_of(log).data, rows[:, 1:4] * per_unit, rtol=1e-14)
     # the same unit in the column names
     named = write_csv(
@@ -261,7 +283,7 @@ def test_gyro_units_that_pint_reads(tmp_path: Path, unit: str, per_unit: float) 
 def test_accel_units_that_pint_reads(tmp_path: Path, unit: str, per_unit: float) -> None:
     rows = stamped()
     path = write_csv(tmp_path / "log.csv", ["t", "ax", "ay", "az"], rows[:, :4])
-    log = read_log(path, accel_unit=unit)
+    log = read_log(path, ReadOptions(accel_unit=unit))
     assert log.accel is not None
     np.testing.assert_allclose(log.accel.data, rows[:, 1:4] * per_unit, rtol=1e-14)
 
@@ -270,7 +292,9 @@ def test_raw_counts_are_scaled_before_the_unit(tmp_path: Path) -> None:
     counts = np.column_stack([np.arange(50) / 100.0, np.round(stamped()[:, 1:7] * 1000)])
     names = ["t", "gx", "gy", "gz", "ax", "ay", "az"]
     path = write_csv(tmp_path / "log.csv", names, counts)
-    log = read_log(path, gyro_scale=0.00875, gyro_unit="deg/s", accel_scale=0.061, accel_unit="mg")
+    log = read_log(
+        path, ReadOptions(gyro_scale=0.00875, gyro_unit="deg/s", accel_scale=0.061, accel_unit="mg")
+    )
     assert log.accel is not None
     np.testing.assert_allclose(
         gyro_of(log).data, counts[:, 1:4] * 0.00875 * np.pi / 180.0, rtol=1e-14
@@ -278,7 +302,7 @@ def test_raw_counts_are_scaled_before_the_unit(tmp_path: Path) -> None:
     np.testing.assert_allclose(log.accel.data, counts[:, 4:7] * 0.061e-3 * G, rtol=1e-14)
     # a scale without a unit is in SI
     np.testing.assert_allclose(
-        gyro_of(read_log(path, gyro_scale=2.0)).data, counts[:, 1:4] * 2.0, rtol=1e-15
+        gyro_of(read_log(path, ReadOptions(gyro_scale=2.0))).data, counts[:, 1:4] * 2.0, rtol=1e-15
     )
 
 
@@ -286,5 +310,5 @@ def test_a_unit_in_the_names_that_the_option_contradicts(tmp_path: Path) -> None
     names = ["t", "gx [mrad/s]", "gy [mrad/s]", "gz [mrad/s]"]
     path = write_csv(tmp_path / "log.csv", names, stamped()[:, :4])
     with pytest.raises(LogError, match=r"say mrad/s but --gyro-unit is deg/s; pass --gyro-unit"):
-        read_log(path, gyro_unit="deg/s")
-    assert read_log(path, gyro_unit="mrad/s").gyro is not None
+        read_log(path, ReadOptions(gyro_unit="deg/s"))
+    assert read_log(path, ReadOptions(gyro_unit="mrad/s")).gyro is not None

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from imuchar.errors import LogError, LogFormatError
-from imuchar.io import read_log
+from imuchar.io import ReadOptions, read_log
 from tests.io.helpers import gyro_of, message
 
 # --- CSV text ------------------------------------------------------------------------------
@@ -97,7 +97,7 @@ def test_iso_8601_stamps_are_seconds_from_the_first(tmp_path: Path, form: str) -
     assert gyro.timing.rate_hz == pytest.approx(200.0, rel=1e-9)
     assert log.source.time_source == "column:time"
     # --rate beside them is only checked, as for numeric stamps
-    again = read_log(tmp_path / "iso.csv", rate_hz=200.0)
+    again = read_log(tmp_path / "iso.csv", ReadOptions(rate_hz=200.0))
     assert gyro_of(again).timing.rate_hz == pytest.approx(200.0, rel=1e-9)
 
 

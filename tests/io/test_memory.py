@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 from imuchar.cli.main import cli
 from imuchar.errors import InputError
-from imuchar.io import memory, read_log, write_log
+from imuchar.io import ReadOptions, memory, read_log, write_log
 from imuchar.simulate import NoiseModel, simulate
 
 
@@ -40,11 +40,11 @@ def test_too_large_for_memory_is_refused_up_front_with_the_way_out(
     text = str(info.value)
     assert text.startswith(f"{path}: 1,000 samples need about")
     assert "analyse one sensor at a time with --sensor gyro, then --sensor accel" in text
-    alone = read_log(path, sensor="gyro")
+    alone = read_log(path, ReadOptions(sensor="gyro"))
     assert alone.gyro is not None and alone.accel is None
     monkeypatch.setattr(memory, "available_bytes", lambda: one // 2)
     with pytest.raises(InputError, match="split the log into shorter parts"):
-        read_log(path, sensor="accel")
+        read_log(path, ReadOptions(sensor="accel"))
 
 
 def test_the_cli_refuses_in_one_line(
@@ -60,7 +60,7 @@ def test_the_cli_refuses_in_one_line(
 
 def test_sensor_option_reads_one_sensor(logs: dict[str, Path]) -> None:
     for path in logs.values():
-        log = read_log(path, sensor="accel")
+        log = read_log(path, ReadOptions(sensor="accel"))
         assert log.gyro is None and log.accel is not None and log.accel.data.shape == (1000, 3)
     result = CliRunner().invoke(cli, ["allan", str(logs[".bag"]), "--sensor", "gyro"])
     assert result.exit_code == 0, result.stderr

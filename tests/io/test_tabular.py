@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from imuchar.errors import InputError, LogError, LogNotFoundError
-from imuchar.io import read_log
+from imuchar.errors import LogError, LogNotFoundError, OptionError
+from imuchar.io import ReadOptions, read_log
 from tests.io.helpers import AXES, gyro_of, message, samples, stamped, write_csv
 
 # --- time ----------------------------------------------------------------------------------
@@ -43,11 +43,13 @@ def test_small_integer_stamps_are_seconds_and_time_unit_overrides(tmp_path: Path
     rows = np.column_stack([np.arange(30), np.zeros((30, 3))]).astype(np.int64)
     path = write_csv(tmp_path / "log.csv", ["t", "gx", "gy", "gz"], rows)
     assert gyro_of(read_log(path)).timing.rate_hz == 1.0
-    assert gyro_of(read_log(path, time_unit="ms")).timing.rate_hz == pytest.approx(1000.0)
+    assert gyro_of(read_log(path, ReadOptions(time_unit="ms"))).timing.rate_hz == pytest.approx(
+        1000.0
+    )
     named = write_csv(tmp_path / "ms.csv", ["t_ms", "gx", "gy", "gz"], rows)
     assert gyro_of(read_log(named)).timing.rate_hz == pytest.approx(1000.0)
-    with pytest.raises(InputError, match="unknown unit 'min'; pass --time-unit s or ms"):
-        read_log(path, time_unit="min")
+    with pytest.raises(OptionError, match=r"time_unit='min': not a choice \(one of s, ms, us"):
+        read_log(path, ReadOptions(time_unit="min"))  # type: ignore[arg-type]
 
 
 def test_out_of_order_duplicated_and_gapped_time_in_a_file(tmp_path: Path) -> None:
@@ -74,7 +76,7 @@ def test_out_of_order_duplicated_and_gapped_time_in_a_file(tmp_path: Path) -> No
 
 def test_rate_only_file(tmp_path: Path) -> None:
     path = write_csv(tmp_path / "log.csv", ["gx", "gy", "gz"], samples(40)[:, :3])
-    log = read_log(path, rate_hz=50.0)
+    log = read_log(path, ReadOptions(rate_hz=50.0))
     assert log.gyro is not None
     np.testing.assert_array_equal(log.gyro.time_s, np.arange(40) / 50.0)
     assert log.gyro.timing.rate_from == "option"
@@ -84,11 +86,11 @@ def test_rate_only_file(tmp_path: Path) -> None:
 
 def test_time_column_wins_over_rate(tmp_path: Path) -> None:
     path = write_csv(tmp_path / "log.csv", ["t", "gx", "gy", "gz"], stamped()[:, :4])
-    log = read_log(path, rate_hz=100.0)
+    log = read_log(path, ReadOptions(rate_hz=100.0))
     assert log.gyro is not None
     assert log.gyro.timing.rate_from == "timestamps"
     assert log.warnings == ()
-    log = read_log(path, rate_hz=400.0)
+    log = read_log(path, ReadOptions(rate_hz=400.0))
     assert log.warnings == ("--rate 400 Hz ignored: the time column 't' gives 100 Hz",)
 
 
@@ -147,7 +149,7 @@ def test_nan_rows_without_a_time_column_leave_gaps(tmp_path: Path) -> None:
     for k in range(5, 10):
         rows[k] = "nan,2,3"
     path.write_text("gx,gy,gz\n" + "\n".join(rows) + "\n")
-    log = read_log(path, rate_hz=10.0)
+    log = read_log(path, ReadOptions(rate_hz=10.0))
     assert log.gyro is not None
     gaps = log.gyro.timing.gaps
     assert len(gaps) == 1 and gaps[0].index == 5 and gaps[0].missing == 5

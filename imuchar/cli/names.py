@@ -1,0 +1,70 @@
+"""The one place that knows which flag spells which option of the library.
+
+The library names options by their keyword (:class:`imuchar.notices.Option`); the CLI spells
+them as the flag of the running command that sets that keyword (click's parameter name), as
+the few flags below whose keyword differs, or else as ``--`` and the keyword with dashes.
+"""
+
+from __future__ import annotations
+
+import shlex
+
+import click
+
+from imuchar.notices import Message, Option, OptionNames
+
+_FLAG = {
+    "rate_hz": "--rate",
+    "time": "--time",
+    "over_s": "--over",
+    "floor_tau_s": "--floor-tau",
+    "processes": "--jobs",
+    "duration_s": "--duration",
+}
+"""Keywords whose flag is not the keyword with dashes."""
+
+
+def _flag(name: str, command: click.Command | None) -> str:
+    if name in _FLAG:
+        return _FLAG[name]
+    for param in command.params if command is not None else ():
+        if isinstance(param, click.Option) and param.name == name:
+            longs = [o for o in param.opts if o.startswith("--")]
+            return longs[0] if longs else param.opts[0]
+    return "--" + name.replace("_", "-")
+
+
+def _value(value: object) -> str:
+    if isinstance(value, float):
+        return f"{value:g}"
+    if isinstance(value, tuple | list):
+        return ",".join(str(v) for v in value)
+    text = str(value)
+    return shlex.quote(text) if text != shlex.quote(text) else text
+
+
+def flag_names(command: click.Command | None = None) -> OptionNames:
+    """Spell options as the flags of ``command`` (default: the running one)."""
+    if command is None:
+        ctx = click.get_current_context(silent=True)
+        command = ctx.command if ctx is not None else None
+
+    def names(option: Option) -> str:
+        flag = _flag(option.name, command)
+        if option.value is None:
+            return flag
+        if option.placeholder:
+            return f"{flag} {option.value}"
+        return f"{flag} {_value(option.value)}"
+
+    return names
+
+
+def text(message: Message | str, command: click.Command | None = None) -> str:
+    """``message`` as the CLI says it."""
+    return message if isinstance(message, str) else message.render(flag_names(command))
+
+
+def warn(message: Message | str, prefix: str = "") -> None:
+    """One warning line on stderr: ``imuchar: warning: ...``."""
+    click.echo(f"imuchar: warning: {prefix}{text(message)}", err=True)

@@ -1,0 +1,117 @@
+"""Messages as records: what the library says, with the options it names kept as references.
+
+The library never writes a command-line flag.  A message that names an option (``pass
+topic='/imu/data_raw'``) holds an :class:`Option` in its fields, and the edge decides how an
+option is spelled: :func:`python_names` (the default, used by ``str()``) writes the keyword of
+the Python call, ``topic='/imu/data_raw'``; the CLI passes its own namer, which writes the
+flag, ``--topic /imu/data_raw``.
+
+A :class:`Notice` is a warning: a stable ``code`` to branch on, the channel it is about and
+the fields that matter, with a template that :meth:`Message.render` turns into the sentence.
+Nothing in imuchar reads the sentence back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import TypeAlias
+
+
+@dataclass(frozen=True)
+class Option:
+    """A reference to an option of imuchar's API by its keyword (``rate_hz``, ``topic``).
+
+    ``value`` is what to show beside it: a value the user gave or should give (``"deg/s"``,
+    ``200.0``), a placeholder for one (``"NAME"``, with ``placeholder=True``), or None for the
+    option alone.
+    """
+
+    name: str
+    value: object = None
+    placeholder: bool = False
+
+
+OptionNames: TypeAlias = Callable[[Option], str]
+"""How the edge spells an :class:`Option` in a sentence."""
+
+
+def python_names(option: Option) -> str:
+    """``topic='/imu/data_raw'``, ``rate_hz=HZ``, ``window``: the keyword of the Python call."""
+    if option.value is None:
+        return option.name
+    if option.placeholder:
+        return f"{option.name}={option.value}"
+    return f"{option.name}={option.value!r}"
+
+
+def _frozen(fields: Mapping[str, object]) -> Mapping[str, object]:
+    return MappingProxyType(dict(fields))
+
+
+@dataclass(frozen=True)
+class Message:
+    """A sentence as a :meth:`str.format` template and its fields.
+
+    Fields that are :class:`Option` are spelled by the namer given to :meth:`render`; the
+    others are formatted as the template says (``{tau_s:.3g}``).
+    """
+
+    template: str
+    fields: Mapping[str, object] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "fields", _frozen(self.fields))
+
+    def render(self, names: OptionNames = python_names) -> str:
+        """The sentence, with each option spelled by ``names``."""
+        shown = {
+            key: names(value) if isinstance(value, Option) else value
+            for key, value in self.fields.items()
+        }
+        return self.template.format_map(shown)
+
+    def __str__(self) -> str:
+        return self.render()
+
+    def __reduce__(self) -> tuple[object, ...]:  # a mappingproxy does not pickle
+        return (type(self), (self.template, dict(self.fields)))
+
+
+def say(template: str, /, **fields: object) -> Message:
+    """``say("pass {topic}", topic=Option("topic", "NAME", placeholder=True))``."""
+    return Message(template, fields)
+
+
+@dataclass(frozen=True)
+class Notice(Message):
+    """A warning: ``code`` (stable, dotted: ``gaps.bridged``), the ``channel`` it concerns
+    (``gyro_x``; None for the whole log) and the sentence's template and fields."""
+
+    code: str = ""
+    channel: str | None = None
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (type(self), (self.template, dict(self.fields), self.code, self.channel))
+
+
+def notice(code: str, template: str, /, *, channel: str | None = None, **fields: object) -> Notice:
+    """A :class:`Notice`; ``fields`` are the template's."""
+    return Notice(template, fields, code, channel)
+
+
+def prefixed(prefix: str, message: Message | str) -> Message:
+    """``message`` with ``prefix`` and ": " before it (``log.mcap: ...``)."""
+    if isinstance(message, str):
+        return say("{prefix}: {text}", prefix=prefix, text=message)
+    template = "{_prefix}: " + message.template
+    fields = {**message.fields, "_prefix": prefix}
+    if isinstance(message, Notice):
+        return Notice(template, fields, message.code, message.channel)
+    return Message(template, fields)
+
+
+def render(message: Message | str, names: OptionNames = python_names) -> str:
+    """A message or a plain string as text."""
+    return message if isinstance(message, str) else message.render(names)
