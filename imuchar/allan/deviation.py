@@ -144,6 +144,35 @@ def allan_deviation(
     >>> bool(abs(ad.deviation[0] - 1e-3) < 2e-5)
     True
     """
+    y = _checked_samples(samples, rate_hz, estimator, confidence)
+    parts = _segments(y, segments)
+    longest = _longest(parts)
+    grid = tau_grid(taus, rate_hz, longest.size, estimator)
+    var, terms, edf, alpha = _pooled(parts, longest, grid.m, estimator, 1.0 / float(rate_hz))
+    interval = ci.confidence_interval(var, edf, confidence)
+    return AllanDeviation(
+        estimator=estimator,
+        rate_hz=float(rate_hz),
+        n_samples=int(y.size),
+        confidence=float(confidence),
+        tau_s=grid.tau_s,
+        m=grid.m,
+        deviation=np.sqrt(var),
+        lower=np.sqrt(interval.lower),
+        upper=np.sqrt(interval.upper),
+        edf=np.asarray(edf, dtype=np.float64),
+        n_terms=terms,
+        alpha=np.asarray(alpha, dtype=np.int64),
+        dropped_tau_s=grid.dropped_tau_s,
+        n_segments=len(parts),
+    )
+
+
+def _checked_samples(
+    samples: npt.ArrayLike, rate_hz: float, estimator: Estimator, confidence: float
+) -> FloatArray:
+    """The samples as float64, once the arguments of :func:`allan_deviation` are checked
+    (:class:`InputError`, or :class:`RecordTooShortError` under 3 samples)."""
     y = np.asarray(samples, dtype=np.float64)
     if y.ndim != 1:
         raise InputError(f"samples must be one-dimensional, got shape {y.shape}; pass one axis")
@@ -168,49 +197,46 @@ def allan_deviation(
         )
     if y.size < 3:
         raise RecordTooShortError(f"{y.size} samples are too few for an Allan deviation")
-    tau0 = 1.0 / float(rate_hz)
-    parts = _segments(y, segments)
+    return y
+
+
+def _longest(parts: list[FloatArray]) -> FloatArray:
+    """The longest segment (the first of equals); :class:`RecordTooShortError` under 3."""
     longest = max(parts, key=lambda p: p.size)
     if longest.size < 3:
         raise RecordTooShortError(
             f"the longest contiguous segment has {longest.size} samples, too few for an "
             "Allan deviation"
         )
-    grid = tau_grid(taus, rate_hz, longest.size, estimator)
-    weighted = np.zeros(grid.m.size)
-    terms = np.zeros(grid.m.size, dtype=np.int64)
-    edf = np.zeros(grid.m.size)
-    alpha = np.zeros(grid.m.size, dtype=np.int64)
+    return longest
+
+
+def _pooled(
+    parts: list[FloatArray],
+    longest: FloatArray,
+    factors: npt.NDArray[np.int64],
+    estimator: Estimator,
+    tau0: float,
+) -> tuple[FloatArray, npt.NDArray[np.int64], FloatArray, npt.NDArray[np.int64]]:
+    """The variance pooled over the segments at each factor (in the samples' unit squared),
+    the count of its terms, its EDF, and alpha (identified on ``longest``); ``tau0`` in s."""
+    weighted = np.zeros(factors.size)
+    terms = np.zeros(factors.size, dtype=np.int64)
+    edf = np.zeros(factors.size)
+    alpha = np.zeros(factors.size, dtype=np.int64)
     for part in sorted(parts, key=lambda p: -p.size):  # the longest first: it sets alpha
-        counts = np.array([n_terms(estimator, int(m), part.size) for m in grid.m], np.int64)
-        usable = (counts > 0) & (grid.m <= max_factor(estimator, part.size))
+        counts = np.array([n_terms(estimator, int(m), part.size) for m in factors], np.int64)
+        usable = (counts > 0) & (factors <= max_factor(estimator, part.size))
         if not usable.any():
             continue
         x = phase_from_rate(part, tau0)
         if part is longest:
-            alpha = ci._alpha_per_tau(part, grid.m, estimator, x)  # y was checked above
-        m = grid.m[usable]
+            alpha = ci._alpha_per_tau(part, factors, estimator, x)  # checked: _checked_samples
+        m = factors[usable]
         weighted[usable] += variances(estimator, x, m, tau0) * counts[usable]
         terms[usable] += counts[usable]
         edf[usable] += ci.edf(estimator, alpha[usable], m, part.size)
-    var = weighted / terms
-    interval = ci.confidence_interval(var, edf, confidence)
-    return AllanDeviation(
-        estimator=estimator,
-        rate_hz=float(rate_hz),
-        n_samples=int(y.size),
-        confidence=float(confidence),
-        tau_s=grid.tau_s,
-        m=grid.m,
-        deviation=np.sqrt(var),
-        lower=np.sqrt(interval.lower),
-        upper=np.sqrt(interval.upper),
-        edf=np.asarray(edf, dtype=np.float64),
-        n_terms=terms,
-        alpha=np.asarray(alpha, dtype=np.int64),
-        dropped_tau_s=grid.dropped_tau_s,
-        n_segments=len(parts),
-    )
+    return weighted / terms, terms, edf, alpha
 
 
 def _segments(y: FloatArray, starts: Sequence[int] | None) -> list[FloatArray]:
