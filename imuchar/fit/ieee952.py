@@ -101,6 +101,27 @@ def fit_noise(
     too short to show is reported with ``value=None``, the reason, and the largest value the
     points of the fit range allow.
     """
+    _check_curve(result, method)
+    floor, floor_tau = _floor(result)
+    unusable = _unusable_fit(result, method, floor, floor_tau)
+    if unusable is not None:
+        return unusable
+    nuisance = Nuisance(tuple(tones))
+    span = _user_span(result, fit_taus)
+    chosen = result if span is None else subset(result, span)
+    fitted, fitted_terms, fit_range, dense = _fit_range(
+        result, chosen, span is None, min_share, min_significance, max_band_tau_s, nuisance
+    )
+    if method == "slopes":
+        return _read_slopes(result, chosen, fit_range, floor, floor_tau)
+    return _finish(
+        result, fitted, dense, fitted_terms, fit_range, floor, floor_tau, nuisance, min_share,
+        min_significance,
+    )  # fmt: skip
+
+
+def _check_curve(result: AllanDeviation, method: str) -> None:
+    """Refuse an estimator the IEEE 952 model does not describe, or an unknown method."""
     if result.estimator not in FITTABLE:
         raise InputError(
             f"the IEEE 952 model describes the Allan variance, not the {result.estimator} "
@@ -108,47 +129,69 @@ def fit_noise(
         )
     if method not in METHODS:
         raise InputError(f"unknown fit method {method!r}; use lsq or slopes")
-    floor, floor_tau = _floor(result)
+
+
+def _unusable_fit(
+    result: AllanDeviation, method: Method, floor: float | None, floor_tau: float | None
+) -> NoiseFit | None:
+    """Five unusable terms with the reason, for a constant channel or a curve of one tau;
+    None for a curve that can be fitted."""
     unusable = None
     if not np.any(result.deviation > 0):
         unusable = "the channel is constant (a stuck or disconnected sensor?)"
     elif result.tau_s.size < 2:
         unusable = f"the curve has a single tau ({result.tau_s[0]:.3g} s); use more taus"
-    if unusable is not None:
-        terms = {k: NoiseTerm(k, None, reason=unusable, unusable=True) for k in TERM_NAMES}
-        return NoiseFit(method, terms, floor, floor_tau, result)
-    tones = tuple(tones)
-    span = _user_span(result, fit_taus)
-    chosen = result if span is None else subset(result, span)
+    if unusable is None:
+        return None
+    terms = {k: NoiseTerm(k, None, reason=unusable, unusable=True) for k in TERM_NAMES}
+    return NoiseFit(method, terms, floor, floor_tau, result)
+
+
+def _fit_range(
+    result: AllanDeviation,
+    chosen: AllanDeviation,
+    automatic: bool,
+    min_share: float,
+    min_significance: float,
+    max_band_tau_s: float | None,
+    nuisance: Nuisance,
+) -> tuple[AllanDeviation, Fit, FitRange, AllanDeviation]:
+    """The points fitted (``chosen`` an octave apart, past a band-limited start when the range
+    is ``automatic``), their least-squares fit, their range (s), and every point of
+    ``result`` in that range."""
     thin = _thinned(chosen)
     if thin.tau_s.size < 2:
         raise InputError(
             f"the fit range {chosen.tau_s[0]:g}-{chosen.tau_s[-1]:g} s holds one tau an octave "
             "from the others; give a range of at least an octave"
         )
-    nuisance = Nuisance(tones)
-    if span is None:
-        start, fitted_terms = _band_limited_start(
+    if automatic:
+        start, fit = _band_limited_start(
             thin, min_share, min_significance, max_band_tau_s, nuisance
         )
     else:
-        start, fitted_terms = 0, lsq(thin, min_share, min_significance, nuisance)
+        start, fit = 0, lsq(thin, min_share, min_significance, nuisance)
     fitted = subset(thin, np.arange(start, thin.tau_s.size))
     band = float(fitted.tau_s[0]) if start > 0 else None
     fit_range = FitRange(float(fitted.tau_s[0]), float(fitted.tau_s[-1]),
-                         "auto" if span is None else "user", band)  # fmt: skip
+                         "auto" if automatic else "user", band)  # fmt: skip
     in_range = (result.tau_s >= fit_range.tau_min_s * (1 - 1e-9)) & (
         result.tau_s <= fit_range.tau_max_s * (1 + 1e-9)
     )
-    dense = subset(result, np.flatnonzero(in_range))
-    if method == "slopes":
-        read = subset(chosen, np.flatnonzero(chosen.tau_s >= fit_range.tau_min_s * (1 - 1e-9)))
-        terms = slopes(read, _upper_bounds(read))
-        return NoiseFit(method, terms, floor, floor_tau, result, fit_range)
-    return _finish(
-        result, fitted, dense, fitted_terms, fit_range, floor, floor_tau, nuisance, min_share,
-        min_significance,
-    )  # fmt: skip
+    return fitted, fit, fit_range, subset(result, np.flatnonzero(in_range))
+
+
+def _read_slopes(
+    result: AllanDeviation,
+    chosen: AllanDeviation,
+    fit_range: FitRange,
+    floor: float | None,
+    floor_tau: float | None,
+) -> NoiseFit:
+    """The IEEE slope-read of the points of ``chosen`` from the fit range's first tau on."""
+    read = subset(chosen, np.flatnonzero(chosen.tau_s >= fit_range.tau_min_s * (1 - 1e-9)))
+    terms = slopes(read, _upper_bounds(read))
+    return NoiseFit("slopes", terms, floor, floor_tau, result, fit_range)
 
 
 def _finish(
