@@ -209,7 +209,7 @@ def _finish(
     """The least-squares fit made honest: B dropped (and the rest refitted) where it stands
     above the floor, the goodness of what is left, its sigmas inflated for a misfit, and the
     bounds of the terms not resolved from the fit range's taus."""
-    reason_b = _inconsistent_b(fit.terms, floor, floor_tau, result)
+    reason_b = inconsistent_b(fit.terms, floor, floor_tau, result)
     if reason_b is not None:  # refit without it: the others take what it held
         nuisance_b = replace(nuisance, deficit=fit.deficit > 0 or nuisance.deficit)
         fit = lsq(fitted, min_share, min_significance, nuisance_b, without=("B",))
@@ -340,7 +340,7 @@ def _band_limited_start(
 B_FLOOR_LEVEL = 0.99
 
 
-def _inconsistent_b(
+def inconsistent_b(
     terms: dict[str, NoiseTerm],
     floor: float | None,
     floor_tau: float | None,

@@ -110,7 +110,7 @@ def test_b_is_never_reported_above_the_measured_floor() -> None:
     # The model's value is at least 0.664 B at every tau, so a fitted B whose 0.664 B passes
     # the curve's measured floor (by 25 %, or its upper limit) puts the model above the curve
     # where it is lowest: such a B is not reported, and says why.
-    from imuchar.fit.ieee952 import _inconsistent_b
+    from imuchar.fit.ieee952 import inconsistent_b
     from imuchar.fit.model import NoiseTerm
 
     tau = 0.01 * 2.0 ** np.arange(18)
@@ -121,7 +121,7 @@ def test_b_is_never_reported_above_the_measured_floor() -> None:
     # edf 1e4 at the floor: its 99 % upper limit is 2.3 % above it, so 1.25x is the margin.
     for b, kept in ((1.2 * floor / FLICKER_FLOOR, True), (1.3 * floor / FLICKER_FLOOR, False)):
         terms_b = {**terms, "B": NoiseTerm("B", b, b * 0.01, 1.0)}
-        reason = _inconsistent_b(terms_b, floor, floor_tau, curve)
+        reason = inconsistent_b(terms_b, floor, floor_tau, curve)
         assert (reason is None) is kept
         if not kept:
             assert "above the curve's measured floor" in (reason or "")
@@ -129,7 +129,7 @@ def test_b_is_never_reported_above_the_measured_floor() -> None:
     # may lie 2.2x below the level in deviation at the 99 % level.
     few = AllanDeviation(**{**curve.__dict__, "edf": np.full(tau.size, 8.0)})
     terms_b = {**terms, "B": NoiseTerm("B", 2.0 * floor / FLICKER_FLOOR, 1e-6, 1.0)}
-    assert _inconsistent_b(terms_b, floor, floor_tau, few) is None
+    assert inconsistent_b(terms_b, floor, floor_tau, few) is None
 
 
 def test_the_n_bound_of_a_filtered_log_comes_from_the_fit_range() -> None:
