@@ -13,35 +13,35 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.errors import LogError, LogFormatError
+from imuchar.io.damage import Damage
 from imuchar.io.files import require_file
 from imuchar.io.mcap.records import (
-    _CHANNEL,
-    _CHUNK,
-    _CHUNK_INDEX,
-    _FOOTER,
-    _MESSAGE_INDEX,
-    _PAYLOAD_AT,
-    _RECORD,
-    _SCHEMA,
-    _STATISTICS,
-    _TAIL,
+    CHANNEL,
+    CHUNK,
+    CHUNK_INDEX,
+    FOOTER,
     MAGIC,
-    _among,
-    _Channel,
-    _Cursor,
-    _Damaged,
-    _Group,
-    _index_entries,
-    _parse_channel,
-    _parse_chunk_index,
-    _parse_schema,
-    _parse_statistics,
-    _Schema,
-    _Statistics,
-    _Summary,
+    MESSAGE_INDEX,
+    PAYLOAD_AT,
+    RECORD,
+    SCHEMA,
+    STATISTICS,
+    TAIL,
+    Channel,
+    Cursor,
+    Group,
+    Schema,
+    Statistics,
+    Summary,
+    among,
     crc32,
+    index_entries,
+    parse_channel,
+    parse_chunk_index,
+    parse_schema,
+    parse_statistics,
 )
-from imuchar.io.mcap.walk import _FileView, _FileWalk
+from imuchar.io.mcap.walk import FileView, FileWalk
 from imuchar.io.messages import RawBatch, TopicInfo, even_runs, normalise_type, part_topics
 
 __all__ = ["McapContainer"]
@@ -78,10 +78,10 @@ class McapContainer:
         self.size_bytes = self._file_bytes = file.stat().st_size
         self.warnings: list[str] = []
         self._name = file.name
-        self._summary: _Summary | None = None
+        self._summary: Summary | None = None
         self._topics: tuple[TopicInfo, ...] | None = None
-        self._schemas: dict[int, _Schema] = {}
-        self._channels: dict[int, _Channel] = {}
+        self._schemas: dict[int, Schema] = {}
+        self._channels: dict[int, Channel] = {}
         self._range: tuple[int, int] | None = None  # a part of the file (see split), in bytes
 
     def split(self, n: int, topics: Collection[str]) -> tuple[McapContainer, ...]:
@@ -131,7 +131,7 @@ class McapContainer:
             for i, ci in enumerate(chunks):
                 file.seek(ci.offset)
                 head = file.read(9)
-                if len(head) < 9 or _RECORD.unpack(head) != (_CHUNK, ci.length - 9):
+                if len(head) < 9 or RECORD.unpack(head) != (CHUNK, ci.length - 9):
                     return None
                 for j, cid in enumerate(ids):
                     at = ci.index_offsets.get(cid)
@@ -142,7 +142,7 @@ class McapContainer:
                     if len(head) < 15:
                         return None
                     opcode, length, channel, size = struct.unpack("<BQHI", head)
-                    if opcode != _MESSAGE_INDEX or channel != cid or size != length - 6:
+                    if opcode != MESSAGE_INDEX or channel != cid or size != length - 6:
                         return None
                     out[i, j] = size // 16
         return out
@@ -191,7 +191,7 @@ class McapContainer:
         for group in self._groups(wanted):
             u8 = group.buffer
             for topic in sorted(wanted):
-                mask = _among(group.channels, self._ids_of(topic))
+                mask = among(group.channels, self._ids_of(topic))
                 if mask.all():
                     times, starts, sizes = group.log_time_ns, group.starts, group.sizes
                 elif mask.any():
@@ -199,7 +199,7 @@ class McapContainer:
                     sizes = group.sizes[mask]
                 else:
                     continue
-                yield RawBatch(topic, times, u8, starts + _PAYLOAD_AT, sizes, group.position)
+                yield RawBatch(topic, times, u8, starts + PAYLOAD_AT, sizes, group.position)
 
     def _ids_of(self, topic: str) -> set[int]:
         return {c.id for c in self._channels.values() if c.topic == topic}
@@ -217,7 +217,7 @@ class McapContainer:
         except OSError as exc:
             raise LogError(f"{self.path}: cannot open ({exc.strerror or exc}); check it") from exc
 
-    def _read_summary(self) -> _Summary:
+    def _read_summary(self) -> Summary:
         if self._summary is None:
             with self._open() as file:
                 try:
@@ -228,7 +228,7 @@ class McapContainer:
             self._channels.update(self._summary.channels)
         return self._summary
 
-    def _parse_footer(self, file: BinaryIO) -> _Summary:
+    def _parse_footer(self, file: BinaryIO) -> Summary:
         size = self._file_bytes
         head = file.read(len(MAGIC))
         if head != MAGIC:
@@ -236,70 +236,68 @@ class McapContainer:
                 f"{self.path}: not an MCAP file (it starts with {head[:8]!r}, not the MCAP "
                 "magic bytes); give a file written by an MCAP writer"
             )
-        if size < len(MAGIC) + _TAIL:
-            return _Summary(size, footer=False)
-        file.seek(size - _TAIL)
-        tail = file.read(_TAIL)
-        opcode, length = _RECORD.unpack_from(tail)
-        if tail[-8:] != MAGIC or opcode != _FOOTER or length != 20:
-            return _Summary(size, footer=False)
-        footer_at = size - _TAIL
+        if size < len(MAGIC) + TAIL:
+            return Summary(size, footer=False)
+        file.seek(size - TAIL)
+        tail = file.read(TAIL)
+        opcode, length = RECORD.unpack_from(tail)
+        if tail[-8:] != MAGIC or opcode != FOOTER or length != 20:
+            return Summary(size, footer=False)
+        footer_at = size - TAIL
         start, _, crc = struct.unpack_from("<QQI", tail, 9)
         if start == 0:
-            return _Summary(footer_at, footer=True)
+            return Summary(footer_at, footer=True)
         if not len(MAGIC) < start <= footer_at:
             self._warn(f"the footer points to a summary at byte {start}; read the file linearly")
-            return _Summary(footer_at, footer=True)
+            return Summary(footer_at, footer=True)
         file.seek(start)
         data = file.read(footer_at - start)
         if crc and crc32(tail[:25], crc32(data)) != crc:
             self._warn("the summary section failed its CRC; read the file linearly instead")
-            return _Summary(footer_at, footer=True)  # the walk stops at the data-end record
-        summary = _Summary(start, footer=True)
+            return Summary(footer_at, footer=True)  # the walk stops at the data-end record
+        summary = Summary(start, footer=True)
         try:
             self._fill_summary(summary, memoryview(data))
-        except _Damaged as exc:
+        except Damage as exc:
             self._warn(f"the summary section is damaged ({exc}); read the file linearly instead")
-            return _Summary(footer_at, footer=True)
+            return Summary(footer_at, footer=True)
         return summary
 
-    def _fill_summary(self, summary: _Summary, data: memoryview) -> None:
+    def _fill_summary(self, summary: Summary, data: memoryview) -> None:
         pos, chunks = 0, []
         while pos < len(data):
             if pos + 9 > len(data):
-                raise _Damaged(f"a record header at byte {pos} of it is cut off")
-            opcode, length = _RECORD.unpack_from(data, pos)
-            c = _Cursor(data, pos + 9, pos + 9 + length)
+                raise Damage(f"a record header at byte {pos} of it is cut off")
+            opcode, length = RECORD.unpack_from(data, pos)
+            c = Cursor(data, pos + 9, pos + 9 + length)
             if c.end - c.pos != length:
-                raise _Damaged(f"its record at byte {pos} claims {length} bytes")
-            if opcode == _SCHEMA:
-                schema = _parse_schema(c)
+                raise Damage(f"its record at byte {pos} claims {length} bytes")
+            if opcode == SCHEMA:
+                schema = parse_schema(c)
                 summary.schemas[schema.id] = schema
-            elif opcode == _CHANNEL:
-                channel = _parse_channel(c)
+            elif opcode == CHANNEL:
+                channel = parse_channel(c)
                 summary.channels[channel.id] = channel
-            elif opcode == _CHUNK_INDEX:
-                chunks.append(_parse_chunk_index(c))
-            elif opcode == _STATISTICS:
-                summary.statistics = _parse_statistics(c)
+            elif opcode == CHUNK_INDEX:
+                chunks.append(parse_chunk_index(c))
+            elif opcode == STATISTICS:
+                summary.statistics = parse_statistics(c)
             pos += 9 + length
         chunks.sort(key=lambda ci: ci.offset)
         ends = [ci.offset + ci.length for ci in chunks]
         if any(ci.offset < len(MAGIC) for ci in chunks) or any(e > summary.data_end for e in ends):
-            raise _Damaged("a chunk index points outside the data section")
+            raise Damage("a chunk index points outside the data section")
         if any(e > ci.offset for e, ci in zip(ends[:-1], chunks[1:], strict=True)):
-            raise _Damaged("two chunk indexes overlap")
+            raise Damage("two chunk indexes overlap")
         stats = summary.statistics
         if stats is not None and chunks and stats.chunk_count != len(chunks):
-            raise _Damaged(f"{stats.chunk_count} chunks counted but {len(chunks)} indexed")
+            raise Damage(f"{stats.chunk_count} chunks counted but {len(chunks)} indexed")
         if stats is not None and stats.counts and sum(stats.counts.values()) != stats.message_count:
-            raise _Damaged("the message counts per channel do not add up to the total")
+            raise Damage("the message counts per channel do not add up to the total")
         summary.chunks = tuple(chunks)
         summary.ok = True
 
-    def _info(
-        self, channel: _Channel, count: int, first: int | None, last: int | None
-    ) -> TopicInfo:
+    def _info(self, channel: Channel, count: int, first: int | None, last: int | None) -> TopicInfo:
         schema = self._schemas.get(channel.schema_id)
         return TopicInfo(
             topic=channel.topic,
@@ -311,7 +309,7 @@ class McapContainer:
             definition=schema.text if schema else None,
         )
 
-    def _topics_from_summary(self, summary: _Summary, stats: _Statistics) -> tuple[TopicInfo, ...]:
+    def _topics_from_summary(self, summary: Summary, stats: Statistics) -> tuple[TopicInfo, ...]:
         infos = []
         with self._open() as file:
             for channel in summary.channels.values():
@@ -325,7 +323,7 @@ class McapContainer:
         return tuple(infos)
 
     def _span(
-        self, file: BinaryIO, summary: _Summary, stats: _Statistics, cid: int
+        self, file: BinaryIO, summary: Summary, stats: Statistics, cid: int
     ) -> tuple[int | None, int | None]:
         """First and last log time of a channel, from its first and last Message Index."""
         chunks = [ci for ci in summary.chunks if cid in ci.index_offsets]
@@ -336,11 +334,11 @@ class McapContainer:
         for k, chunk in ((0, chunks[0]), (1, chunks[-1])):
             try:
                 file.seek(chunk.index_offsets[cid])
-                opcode, length = _RECORD.unpack(file.read(9))
-                if opcode != _MESSAGE_INDEX or length > 1 << 32:
+                opcode, length = RECORD.unpack(file.read(9))
+                if opcode != MESSAGE_INDEX or length > 1 << 32:
                     continue
-                channel, rows = _index_entries(memoryview(file.read(length)))
-            except (OSError, struct.error, _Damaged, ValueError):
+                channel, rows = index_entries(memoryview(file.read(length)))
+            except (OSError, struct.error, Damage, ValueError):
                 continue
             if channel == cid and rows.size:
                 times = rows[:, 0].astype(np.int64)
@@ -364,13 +362,15 @@ class McapContainer:
 
     # -- the data section ------------------------------------------------------------------
 
-    def _groups(self, topics: set[str] | None) -> Iterator[_Group]:
+    def _groups(self, topics: set[str] | None) -> Iterator[Group]:
         """Message records of ``topics`` (all if None), chunk by chunk, in file order."""
         summary = self._read_summary()
-        walk = _FileWalk(self, summary, topics)
+        walk = FileWalk(
+            summary, topics, schemas=self._schemas, channels=self._channels, warn=self._warn
+        )
         file = self._open()
         try:
-            yield from walk.run(_FileView(file, self._file_bytes), self._range)
+            yield from walk.run(FileView(file, self._file_bytes), self._range)
         except OSError as exc:
             raise LogError(f"{self.path}: cannot read ({exc}); check the file") from exc
         finally:

@@ -15,6 +15,8 @@ import numpy as np
 import numpy.typing as npt
 import zstandard
 
+from imuchar.io.damage import Damage
+
 try:  # ISA-L's CRC-32: 5x zlib's on this machine (10 against 1.9 GB/s), the same values
     from isal.isal_zlib import crc32
 except ImportError:  # pragma: no cover - a platform isal has no wheel for
@@ -25,28 +27,24 @@ __all__ = ["MAGIC", "crc32"]
 MAGIC = b"\x89MCAP0\r\n"
 """The 8 bytes an MCAP file starts and ends with."""
 
-_FOOTER, _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK, _MESSAGE_INDEX = 2, 3, 4, 5, 6, 7
-_CHUNK_INDEX, _STATISTICS, _DATA_END = 8, 11, 15
-_RECORD = struct.Struct("<BQ")  # opcode, content length
-_MESSAGE_HEAD = 22  # channel u16, sequence u32, log time u64, publish time u64
-_LOG_TIME_AT = 9 + 2 + 4  # from the record start
-_PAYLOAD_AT = 9 + _MESSAGE_HEAD
-_TAIL = 9 + 20 + len(MAGIC)  # footer record and magic
-_BLOCK = 8 << 20  # bytes read at a time from the file
+FOOTER, SCHEMA, CHANNEL, MESSAGE, CHUNK, MESSAGE_INDEX = 2, 3, 4, 5, 6, 7
+CHUNK_INDEX, STATISTICS, DATA_END = 8, 11, 15
+RECORD = struct.Struct("<BQ")  # opcode, content length
+MESSAGE_HEAD = 22  # channel u16, sequence u32, log time u64, publish time u64
+LOG_TIME_AT = 9 + 2 + 4  # from the record start
+PAYLOAD_AT = 9 + MESSAGE_HEAD
+TAIL = 9 + 20 + len(MAGIC)  # footer record and magic
+BLOCK = 8 << 20  # bytes read at a time from the file
 _MAX_UNCOMPRESSED = 1 << 34  # a chunk claiming more is damaged
 _EIGHT = np.arange(8, dtype=np.int64)
-_KIND = {_CHUNK: "chunk", _MESSAGE: "message", _MESSAGE_INDEX: "message index"}
+KIND = {CHUNK: "chunk", MESSAGE: "message", MESSAGE_INDEX: "message index"}
 
 _U8 = npt.NDArray[np.uint8]
 _I64 = npt.NDArray[np.int64]
 
 
-class _Damaged(Exception):
-    """A record that does not parse; caught inside this package, never raised out of it."""
-
-
 @dataclass(frozen=True)
-class _Channel:
+class Channel:
     id: int
     schema_id: int
     topic: str
@@ -54,7 +52,7 @@ class _Channel:
 
 
 @dataclass(frozen=True)
-class _Schema:
+class Schema:
     id: int
     name: str
     encoding: str
@@ -62,7 +60,7 @@ class _Schema:
 
 
 @dataclass(frozen=True)
-class _ChunkIndex:
+class ChunkIndex:
     offset: int
     length: int  # the whole record, opcode and length included
     start_ns: int
@@ -71,7 +69,7 @@ class _ChunkIndex:
 
 
 @dataclass(frozen=True)
-class _Statistics:
+class Statistics:
     message_count: int
     chunk_count: int
     start_ns: int
@@ -80,20 +78,20 @@ class _Statistics:
 
 
 @dataclass
-class _Summary:
+class Summary:
     """What the footer and the summary section say (``ok`` only if they parse and agree)."""
 
     data_end: int
     footer: bool
     ok: bool = False
-    schemas: dict[int, _Schema] = field(default_factory=dict)
-    channels: dict[int, _Channel] = field(default_factory=dict)
-    statistics: _Statistics | None = None
-    chunks: tuple[_ChunkIndex, ...] = ()
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    statistics: Statistics | None = None
+    chunks: tuple[ChunkIndex, ...] = ()
 
 
 @dataclass(frozen=True)
-class _Group:
+class Group:
     """Message records kept from one chunk (or one run of top-level messages)."""
 
     position: int
@@ -104,8 +102,8 @@ class _Group:
     sizes: _I64  # payload bytes
 
 
-class _Cursor:
-    """Little-endian fields of one record, raising :class:`_Damaged` past its end."""
+class Cursor:
+    """Little-endian fields of one record, raising :class:`Damage` past its end."""
 
     __slots__ = ("buf", "end", "pos")
 
@@ -115,7 +113,7 @@ class _Cursor:
 
     def take(self, n: int) -> memoryview:
         if n < 0 or self.pos + n > self.end:
-            raise _Damaged(f"a field of {n} bytes at {self.pos} runs past the record end")
+            raise Damage(f"a field of {n} bytes at {self.pos} runs past the record end")
         view = memoryview(self.buf)[self.pos : self.pos + n]
         self.pos += n
         return view
@@ -128,7 +126,7 @@ class _Cursor:
 
     def pairs(self) -> dict[int, int]:
         """A map of uint16 keys to uint64 values."""
-        inner = _Cursor(self.take(self.uint(4)))
+        inner = Cursor(self.take(self.uint(4)))
         out = {}
         while inner.pos < inner.end:
             key = inner.uint(2)
@@ -136,13 +134,13 @@ class _Cursor:
         return out
 
 
-def _u64(u8: _U8, at: _I64) -> npt.NDArray[np.uint64]:
+def u64_at(u8: _U8, at: _I64) -> npt.NDArray[np.uint64]:
     """The little-endian uint64 at each byte offset ``at`` of ``u8``."""
     out: npt.NDArray[np.uint64] = u8[at[:, None] + _EIGHT].view("<u8").reshape(-1)
     return out
 
 
-def _rows(u8: _U8, at: _I64, width: int) -> _U8:
+def gather_rows(u8: _U8, at: _I64, width: int) -> _U8:
     """The ``width`` bytes from each offset ``at``, shape (n, width): a view if evenly spaced."""
     n = at.size
     if n > 2:
@@ -156,7 +154,7 @@ def _rows(u8: _U8, at: _I64, width: int) -> _U8:
     return gathered
 
 
-def _among(values: npt.NDArray[np.uint16], ids: set[int]) -> npt.NDArray[np.bool_]:
+def among(values: npt.NDArray[np.uint16], ids: set[int]) -> npt.NDArray[np.bool_]:
     """Which ``values`` are in ``ids`` (one comparison for the usual single id)."""
     mask: npt.NDArray[np.bool_] = (
         values == next(iter(ids)) if len(ids) == 1 else np.isin(values, list(ids))
@@ -164,44 +162,44 @@ def _among(values: npt.NDArray[np.uint16], ids: set[int]) -> npt.NDArray[np.bool
     return mask
 
 
-def _column(rows: _U8, start: int, dtype: str) -> npt.NDArray[Any]:
-    """One little-endian field of each row of :func:`_rows`."""
+def field_column(rows: _U8, start: int, dtype: str) -> npt.NDArray[Any]:
+    """One little-endian field of each row of :func:`gather_rows`."""
     size = np.dtype(dtype).itemsize
     return np.ascontiguousarray(rows[:, start : start + size]).view(dtype)[:, 0]
 
 
-def _parse_schema(c: _Cursor) -> _Schema:
+def parse_schema(c: Cursor) -> Schema:
     sid, name, encoding = c.uint(2), c.text(), c.text()
-    return _Schema(sid, name, encoding, bytes(c.take(c.uint(4))).decode("utf-8", "replace"))
+    return Schema(sid, name, encoding, bytes(c.take(c.uint(4))).decode("utf-8", "replace"))
 
 
-def _parse_channel(c: _Cursor) -> _Channel:
+def parse_channel(c: Cursor) -> Channel:
     cid, schema_id = c.uint(2), c.uint(2)
-    return _Channel(cid, schema_id, c.text(), c.text())
+    return Channel(cid, schema_id, c.text(), c.text())
 
 
-def _parse_chunk_index(c: _Cursor) -> _ChunkIndex:
+def parse_chunk_index(c: Cursor) -> ChunkIndex:
     start_ns, end_ns, chunk_offset, length = (c.uint(8) for _ in range(4))
-    return _ChunkIndex(chunk_offset, length, start_ns, end_ns, c.pairs())
+    return ChunkIndex(chunk_offset, length, start_ns, end_ns, c.pairs())
 
 
-def _parse_statistics(c: _Cursor) -> _Statistics:
+def parse_statistics(c: Cursor) -> Statistics:
     count = c.uint(8)
     c.take(2 + 4 + 4 + 4)  # schema, channel, attachment, metadata counts
     chunks, start_ns, end_ns = c.uint(4), c.uint(8), c.uint(8)
-    return _Statistics(count, chunks, start_ns, end_ns, c.pairs())
+    return Statistics(count, chunks, start_ns, end_ns, c.pairs())
 
 
-def _index_entries(body: memoryview) -> tuple[int, npt.NDArray[np.uint64]]:
+def index_entries(body: memoryview) -> tuple[int, npt.NDArray[np.uint64]]:
     """Channel id and the (log time, offset) rows, shape (n, 2), of a Message Index record."""
-    c = _Cursor(body)
+    c = Cursor(body)
     channel, length = c.uint(2), c.uint(4)
     rows = np.frombuffer(c.take(length - length % 16), "<u8").reshape(-1, 2)
     return channel, rows
 
 
 @dataclass(frozen=True)
-class _Walk:
+class RecordWalk:
     messages: _I64  # record starts, file order
     others: list[tuple[int, int, int]]  # opcode, start, content length
     stop: int  # where the walk ended
@@ -214,9 +212,9 @@ def _hint_runs(u8: _U8, hints: _I64, end: int) -> tuple[_I64, _I64, _I64]:
     if cand.size > 1 and not bool((cand[1:] > cand[:-1]).all()):
         cand = np.sort(cand)
         cand = cand[np.append(True, cand[1:] != cand[:-1])]
-    rows = _rows(u8, cand, 9)
-    length = _column(rows, 1, "<u8")
-    ok = (rows[:, 0] == _MESSAGE) & (length >= _MESSAGE_HEAD)
+    rows = gather_rows(u8, cand, 9)
+    length = field_column(rows, 1, "<u8")
+    ok = (rows[:, 0] == MESSAGE) & (length >= MESSAGE_HEAD)
     ok &= length <= (end - 9 - cand).astype(np.uint64)
     cand = cand[ok]
     ends = cand + 9 + length[ok].astype(np.int64)
@@ -232,13 +230,13 @@ def _stride_run(u8: _U8, start: int, length: int, end: int, window: int) -> int:
     if n <= 0:
         return 0
     at = start + stride * np.arange(n, dtype=np.int64)
-    ok = (u8[at] == _MESSAGE) & (_u64(u8, at + 1) == length)
+    ok = (u8[at] == MESSAGE) & (u64_at(u8, at + 1) == length)
     return n if bool(ok.all()) else int(np.argmin(ok))
 
 
-def _walk_records(
+def walk_records(
     data: bytes | memoryview, start: int, end: int, hints: _I64 | None, stop_at_other: bool
-) -> _Walk:
+) -> RecordWalk:
     """Walk the records of ``data[start:end]``, collecting Message starts in bulk.
 
     Validated runs of hinted candidates (from Message Index records) and runs of records of one
@@ -266,18 +264,18 @@ def _walk_records(
         if pos + 9 > end:
             problem = "a record header at {at} is cut off"
             break
-        opcode, length = _RECORD.unpack_from(data, pos)
+        opcode, length = RECORD.unpack_from(data, pos)
         if length > end - pos - 9:
             problem = f"the record at {{at}} claims {length} bytes, past the end"
             break
         after = pos + 9 + length
-        if opcode != _MESSAGE:
+        if opcode != MESSAGE:
             if stop_at_other:
                 break
             others.append((opcode, pos, length))
             pos = after
             continue
-        if length < _MESSAGE_HEAD:
+        if length < MESSAGE_HEAD:
             problem = f"the message at {{at}} is {length} bytes, too short"
             break
         singles.append(pos)
@@ -302,15 +300,15 @@ def _walk_records(
     if singles:
         pieces.append(np.array(singles, np.int64))
     messages = np.concatenate(pieces) if pieces else np.zeros(0, np.int64)
-    return _Walk(messages, others, pos, problem)
+    return RecordWalk(messages, others, pos, problem)
 
 
-def _decompress(compression: str, data: memoryview, size: int, cut: bool) -> bytes | memoryview:
+def decompress(compression: str, data: memoryview, size: int, cut: bool) -> bytes | memoryview:
     """The records of a chunk; for a chunk cut short (``cut``), as many as can be recovered."""
     if compression == "":
         return data
     if size > _MAX_UNCOMPRESSED:
-        raise _Damaged(f"it claims {size} bytes uncompressed")
+        raise Damage(f"it claims {size} bytes uncompressed")
     try:
         if compression == "zstd":
             if cut:
@@ -324,5 +322,5 @@ def _decompress(compression: str, data: memoryview, size: int, cut: bool) -> byt
             )
             return out
     except (zstandard.ZstdError, RuntimeError, MemoryError, ValueError) as exc:
-        raise _Damaged(f"{compression} cannot decompress it ({exc})") from exc
-    raise _Damaged(f"it uses compression {compression!r}, which imuchar does not read")
+        raise Damage(f"{compression} cannot decompress it ({exc})") from exc
+    raise Damage(f"it uses compression {compression!r}, which imuchar does not read")

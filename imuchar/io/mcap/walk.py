@@ -4,45 +4,46 @@ from __future__ import annotations
 
 import io
 import mmap
-from collections.abc import Generator, Iterator
+from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, BinaryIO
+from typing import BinaryIO
 
 import numpy as np
+import numpy.typing as npt
 
+from imuchar.io.damage import Damage
 from imuchar.io.mcap.records import (
-    _BLOCK,
-    _CHANNEL,
-    _CHUNK,
-    _DATA_END,
-    _I64,
-    _KIND,
-    _LOG_TIME_AT,
-    _MESSAGE,
-    _MESSAGE_HEAD,
-    _MESSAGE_INDEX,
-    _PAYLOAD_AT,
-    _RECORD,
-    _SCHEMA,
+    BLOCK,
+    CHANNEL,
+    CHUNK,
+    DATA_END,
+    KIND,
+    LOG_TIME_AT,
     MAGIC,
-    _among,
-    _column,
-    _Cursor,
-    _Damaged,
-    _decompress,
-    _Group,
-    _index_entries,
-    _parse_channel,
-    _parse_schema,
-    _rows,
-    _Summary,
-    _u64,
-    _walk_records,
+    MESSAGE,
+    MESSAGE_HEAD,
+    MESSAGE_INDEX,
+    PAYLOAD_AT,
+    RECORD,
+    SCHEMA,
+    Channel,
+    Cursor,
+    Group,
+    Schema,
+    Summary,
+    among,
     crc32,
+    decompress,
+    field_column,
+    gather_rows,
+    index_entries,
+    parse_channel,
+    parse_schema,
+    u64_at,
+    walk_records,
 )
 
-if TYPE_CHECKING:
-    from imuchar.io.mcap.container import McapContainer
+_I64 = npt.NDArray[np.int64]
 
 
 def _clock(ns: int, t0_ns: int) -> str:
@@ -55,9 +56,9 @@ def _clock(ns: int, t0_ns: int) -> str:
     return f"{int(minutes)}:{sec:04.1f}"
 
 
-class _FileView:
+class FileView:
     """Byte ranges of an open file: the file mapped into memory, or read in blocks of
-    :data:`_BLOCK` bytes where it cannot be mapped.
+    :data:`BLOCK` bytes where it cannot be mapped.
 
     Mapping spares a copy of every byte: uncompressed chunks are walked where they lie (an
     hour at 200 Hz, uncompressed: 0.31 s against 0.40 s read in blocks, best of 6).  A file
@@ -87,7 +88,7 @@ class _FileView:
         if self._map is None or not hasattr(mmap, "MADV_DONTNEED"):
             return
         upto = pos - pos % mmap.PAGESIZE
-        if upto - self.released >= _BLOCK:
+        if upto - self.released >= BLOCK:
             self._map.madvise(mmap.MADV_DONTNEED, self.released, upto - self.released)
             self.released = upto
 
@@ -98,7 +99,7 @@ class _FileView:
             return memoryview(self.data)[pos:end]
         if not (self.base <= pos and end <= self.base + len(self.data)):
             self._file.seek(pos)
-            self.data = self._file.read(max(n, _BLOCK))
+            self.data = self._file.read(max(n, BLOCK))
             self.base = pos
         return memoryview(self.data)[pos - self.base : end - self.base]
 
@@ -107,7 +108,7 @@ class _FileView:
 class _Span:
     """``m:ss.s-m:ss.s`` of a chunk, formatted only when a warning needs it."""
 
-    walk: _FileWalk
+    walk: FileWalk
     start_ns: int
     end_ns: int
 
@@ -115,11 +116,23 @@ class _Span:
         return f"{self.walk.clock(self.start_ns)}-{self.walk.clock(self.end_ns)}"
 
 
-class _FileWalk:
-    """One pass over the data section of an MCAP file."""
+class FileWalk:
+    """One pass over the data section of an MCAP file.
 
-    def __init__(self, owner: McapContainer, summary: _Summary, topics: set[str] | None) -> None:
-        self.owner = owner
+    ``schemas`` and ``channels`` are the container's, completed with the records met in the
+    data; ``warn`` takes each line about damage.
+    """
+
+    def __init__(
+        self,
+        summary: Summary,
+        topics: set[str] | None,
+        *,
+        schemas: dict[int, Schema],
+        channels: dict[int, Channel],
+        warn: Callable[[str], None],
+    ) -> None:
+        self.schemas, self.channels, self.report = schemas, channels, warn
         self.summary = summary
         self.topics = topics
         stats = summary.statistics if summary.ok else None
@@ -130,7 +143,7 @@ class _FileWalk:
 
     def warn(self, text: str) -> None:
         self.damaged.append(text)
-        self.owner._warn(text)
+        self.report(text)
 
     def clock(self, ns: int) -> str:
         return _clock(ns, ns if self.t0_ns is None else self.t0_ns)
@@ -138,45 +151,45 @@ class _FileWalk:
     def wanted(self) -> set[int] | None:
         if self.topics is None:
             return None
-        return {c.id for c in self.owner._channels.values() if c.topic in self.topics}
+        return {c.id for c in self.channels.values() if c.topic in self.topics}
 
-    def keep(self, data: bytes | memoryview, starts: _I64, position: int) -> _Group | None:
+    def keep(self, data: bytes | memoryview, starts: _I64, position: int) -> Group | None:
         """The records at ``starts`` of the wanted channels, as a group (None if none)."""
         u8 = np.frombuffer(data, np.uint8)
         if not starts.size:
             return None
-        rows = _rows(u8, starts, _PAYLOAD_AT)
-        channels = _column(rows, 9, "<u2")
+        rows = gather_rows(u8, starts, PAYLOAD_AT)
+        channels = field_column(rows, 9, "<u2")
         wanted = self.wanted()
         if wanted is not None:
-            mask = _among(channels, wanted)
+            mask = among(channels, wanted)
             if not mask.any():
                 return None
             if not mask.all():
                 starts, channels, rows = starts[mask], channels[mask], rows[mask]
-        times = _column(rows, _LOG_TIME_AT, "<i8").astype(np.int64)
-        sizes = _column(rows, 1, "<u8").astype(np.int64) - _MESSAGE_HEAD
+        times = field_column(rows, LOG_TIME_AT, "<i8").astype(np.int64)
+        sizes = field_column(rows, 1, "<u8").astype(np.int64) - MESSAGE_HEAD
         if self.t0_ns is None:
             self.t0_ns = int(times[0])
         self.last_ns = int(times[-1])
-        return _Group(position, u8, starts, channels, times, sizes)
+        return Group(position, u8, starts, channels, times, sizes)
 
     def register(self, data: bytes | memoryview, others: list[tuple[int, int, int]]) -> None:
         """Schema and Channel records met in the data."""
         for opcode, pos, length in others:
-            if opcode not in (_SCHEMA, _CHANNEL):
+            if opcode not in (SCHEMA, CHANNEL):
                 continue
             try:
-                c = _Cursor(data, pos + 9, pos + 9 + length)
-                if opcode == _SCHEMA:
-                    schema = _parse_schema(c)
-                    self.owner._schemas.setdefault(schema.id, schema)
+                c = Cursor(data, pos + 9, pos + 9 + length)
+                if opcode == SCHEMA:
+                    schema = parse_schema(c)
+                    self.schemas.setdefault(schema.id, schema)
                 else:
-                    channel = _parse_channel(c)
-                    self.owner._channels.setdefault(channel.id, channel)
-            except _Damaged as exc:
+                    channel = parse_channel(c)
+                    self.channels.setdefault(channel.id, channel)
+            except Damage as exc:
                 self.warn(
-                    f"a {('schema', 'channel')[opcode - _SCHEMA]} at byte {pos} is damaged"
+                    f"a {('schema', 'channel')[opcode - SCHEMA]} at byte {pos} is damaged"
                     f" ({exc}); skipped it"
                 )
 
@@ -187,9 +200,9 @@ class _FileWalk:
         if index is None or index.length != 9 + length or wanted is None:
             return False
         ids = set(index.index_offsets)
-        return bool(ids) and ids <= set(self.owner._channels) and not ids & wanted
+        return bool(ids) and ids <= set(self.channels) and not ids & wanted
 
-    def run(self, view: _FileView, part: tuple[int, int] | None = None) -> Iterator[_Group]:
+    def run(self, view: FileView, part: tuple[int, int] | None = None) -> Iterator[Group]:
         """The groups of the data section, or of the bytes ``part`` (start, stop) of it."""
         pos, end = (len(MAGIC), self.summary.data_end) if part is None else part
         data_end_seen = False
@@ -199,9 +212,9 @@ class _FileWalk:
             if len(head) < 9:
                 self.lost_tail(pos, None)
                 return
-            opcode, length = _RECORD.unpack(head)
+            opcode, length = RECORD.unpack(head)
             if length > end - pos - 9:
-                if opcode == _CHUNK and not self.summary.footer and self.plausible(view, pos, end):
+                if opcode == CHUNK and not self.summary.footer and self.plausible(view, pos, end):
                     yield from self.cut_chunk(view, pos, end)
                     return
                 resumed = self.resync(view, pos + 1, end)
@@ -214,15 +227,15 @@ class _FileWalk:
                 )
                 pos = resumed
                 continue
-            if opcode == _MESSAGE:
+            if opcode == MESSAGE:
                 pos = yield from self.top_level(view, pos, end, length)
-            elif opcode == _CHUNK:
+            elif opcode == CHUNK:
                 pos = yield from self.chunk(view, pos, length, end)
                 view.release_before(pos)
             else:
-                if opcode in (_SCHEMA, _CHANNEL):
+                if opcode in (SCHEMA, CHANNEL):
                     self.register(view.get(pos, 9 + length), [(opcode, 0, length)])
-                data_end_seen = opcode == _DATA_END
+                data_end_seen = opcode == DATA_END
                 pos += 9 + length
                 if data_end_seen:
                     break
@@ -238,22 +251,22 @@ class _FileWalk:
 
     def lost_tail(self, pos: int, opcode: int | None) -> None:
         """The file ends (or is damaged for good) inside the record at ``pos``."""
-        what = "the header of a record" if opcode is None else f"a {_KIND.get(opcode, 'record')}"
+        what = "the header of a record" if opcode is None else f"a {KIND.get(opcode, 'record')}"
         where = "is damaged from" if self.summary.footer else "ends inside"
         self.warn(
             f"the file {where} {what} at byte {pos}; read nothing after it{self.since_last()}"
         )
 
-    def cut_chunk(self, view: _FileView, pos: int, end: int) -> Iterator[_Group]:
+    def cut_chunk(self, view: FileView, pos: int, end: int) -> Iterator[Group]:
         """What can be recovered of a chunk that the end of the file cuts short."""
         group = self.decode_chunk(view.get(pos + 9, end - pos - 9), pos, None, 0, cut=True)
         if group is not None:
             yield group
 
-    def between(self, view: _FileView, resumed: int) -> str:
+    def between(self, view: FileView, resumed: int) -> str:
         """``; messages between A and B lost``: the last time read and the first at ``resumed``."""
         opcode = view.get(resumed, 1)[0]
-        head = view.get(resumed + (9 if opcode == _CHUNK else _LOG_TIME_AT), 8)
+        head = view.get(resumed + (9 if opcode == CHUNK else LOG_TIME_AT), 8)
         if self.last_ns is None or len(head) < 8:
             return self.since_last()
         after = int.from_bytes(head, "little")
@@ -263,12 +276,12 @@ class _FileWalk:
         return "" if self.last_ns is None else f"; messages after {self.clock(self.last_ns)} lost"
 
     def top_level(
-        self, view: _FileView, pos: int, end: int, length: int
-    ) -> Generator[_Group, None, int]:
+        self, view: FileView, pos: int, end: int, length: int
+    ) -> Generator[Group, None, int]:
         """Messages outside chunks, as many in a row as the current block holds."""
         view.get(pos, 9 + length)
         data, base = view.data, view.base
-        walk = _walk_records(data, pos - base, min(len(data), end - base), None, True)
+        walk = walk_records(data, pos - base, min(len(data), end - base), None, True)
         if base + walk.stop == pos:  # its length is wrong: go on where records make sense
             problem = str(walk.problem).format(at=f"byte {pos}")
             resumed = self.resync(view, pos + 1, end)
@@ -282,9 +295,7 @@ class _FileWalk:
             yield group
         return base + walk.stop
 
-    def chunk(
-        self, view: _FileView, pos: int, length: int, end: int
-    ) -> Generator[_Group, None, int]:
+    def chunk(self, view: FileView, pos: int, length: int, end: int) -> Generator[Group, None, int]:
         """One chunk and the Message Index records after it; returns where the next record is."""
         after = pos + 9 + length
         if self.skippable(pos, length):
@@ -292,14 +303,14 @@ class _FileWalk:
         body = view.get(pos + 9, length)
         hints, listed = [], 0
         while after + 9 <= end:
-            opcode, size = _RECORD.unpack(view.get(after, 9))
-            if opcode != _MESSAGE_INDEX or size > end - after - 9:
+            opcode, size = RECORD.unpack(view.get(after, 9))
+            if opcode != MESSAGE_INDEX or size > end - after - 9:
                 break
             try:
-                _, rows = _index_entries(view.get(after + 9, size))
+                _, rows = index_entries(view.get(after + 9, size))
                 hints.append(rows[:, 1].astype(np.int64))
                 listed += rows.shape[0]
-            except _Damaged:
+            except Damage:
                 pass
             after += 9 + size
         group = self.decode_chunk(body, pos, np.concatenate(hints) if hints else None, listed)
@@ -309,15 +320,15 @@ class _FileWalk:
 
     def decode_chunk(
         self, body: memoryview, pos: int, hints: _I64 | None, listed: int, cut: bool = False
-    ) -> _Group | None:
+    ) -> Group | None:
         position = pos + 9 + len(body)
         try:
-            c = _Cursor(body)
+            c = Cursor(body)
             start_ns, end_ns, size, crc = c.uint(8), c.uint(8), c.uint(8), c.uint(4)
             compression = c.text()
             stored = c.uint(8)
             raw = c.take(min(stored, c.end - c.pos) if cut else stored)
-        except _Damaged as exc:
+        except Damage as exc:
             self.warn(f"the chunk at byte {pos} is damaged ({exc}); skipped it" + self.since_last())
             return None
         if self.t0_ns is None:
@@ -325,8 +336,8 @@ class _FileWalk:
         span = _Span(self, start_ns, end_ns)
         lost = f"{listed} messages" if listed else "its messages"
         try:
-            records = _decompress(compression, raw, size, cut)
-        except _Damaged as exc:
+            records = decompress(compression, raw, size, cut)
+        except Damage as exc:
             self.warn(f"the chunk at byte {pos} is unreadable: {exc}; skipped {lost} ({span})")
             return None
         if not cut and len(records) != size:
@@ -338,7 +349,7 @@ class _FileWalk:
         if crc and not cut and crc32(records) != crc:
             self.warn(f"the chunk at byte {pos} failed its CRC; skipped {lost} ({span})")
             return None
-        walk = _walk_records(records, 0, len(records), hints, False)
+        walk = walk_records(records, 0, len(records), hints, False)
         self.register(records, walk.others)
         group = self.keep(records, walk.messages, position)
         if cut:
@@ -356,21 +367,21 @@ class _FileWalk:
             )
         return group
 
-    def resync(self, view: _FileView, start: int, end: int) -> int | None:
+    def resync(self, view: FileView, start: int, end: int) -> int | None:
         """The next byte from ``start`` where a chunk (or a run of messages) plainly begins."""
         later = [ci.offset for ci in self.summary.chunks if ci.offset >= start]
         if self.summary.ok and later:
             return min(later)
         pos = start
         while pos < end - 9:
-            block = view.get(pos, _BLOCK + 64)
+            block = view.get(pos, BLOCK + 64)
             u8 = np.frombuffer(block, np.uint8)
             limit = max(0, len(u8) - 64)
-            cand = np.flatnonzero((u8[:limit] == _CHUNK) | (u8[:limit] == _MESSAGE))
+            cand = np.flatnonzero((u8[:limit] == CHUNK) | (u8[:limit] == MESSAGE))
             if cand.size:
-                length = _u64(u8, cand + 1)
+                length = u64_at(u8, cand + 1)
                 room = (end - 9 - pos - cand).astype(np.uint64)
-                fits = (length >= _MESSAGE_HEAD) & (length <= room)
+                fits = (length >= MESSAGE_HEAD) & (length <= room)
                 for k in cand[fits].tolist():
                     if self.plausible(view, pos + k, end):
                         return pos + int(k)
@@ -379,26 +390,26 @@ class _FileWalk:
             pos += limit
         return None
 
-    def plausible(self, view: _FileView, pos: int, end: int) -> bool:
+    def plausible(self, view: FileView, pos: int, end: int) -> bool:
         """Whether a chunk, or three messages of known channels in a row, start at ``pos``."""
-        opcode, length = _RECORD.unpack(view.get(pos, 9))
-        if opcode == _CHUNK:
-            c = _Cursor(view.get(pos + 9, 64))
+        opcode, length = RECORD.unpack(view.get(pos, 9))
+        if opcode == CHUNK:
+            c = Cursor(view.get(pos + 9, 64))
             try:
                 c.take(28)
                 compression = bytes(c.take(c.uint(4))).decode("latin-1")
                 return compression in ("", "lz4", "zstd") and c.uint(8) == length - c.pos
-            except _Damaged:
+            except Damage:
                 return False
         for _ in range(3):
             if pos + 9 > end:
                 return False
             head = view.get(pos, 11)
-            opcode, length = _RECORD.unpack_from(head)
+            opcode, length = RECORD.unpack_from(head)
             channel = int.from_bytes(head[9:11], "little")
-            if opcode != _MESSAGE or length < _MESSAGE_HEAD or length > end - pos - 9:
+            if opcode != MESSAGE or length < MESSAGE_HEAD or length > end - pos - 9:
                 return False
-            if channel not in self.owner._channels:
+            if channel not in self.channels:
                 return False
             pos += 9 + length
         return True

@@ -285,13 +285,13 @@ def test_chunks_of_other_topics_are_not_decompressed(
 ) -> None:
     path = _mcap_file(tmp_path / "m.mcap", grouped=True, chunk_size=2048)
     calls = []
-    original = walk._decompress
+    original = walk.decompress
 
     def counting(*args: object) -> object:
         calls.append(args)
         return original(*args)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(walk, "_decompress", counting)
+    monkeypatch.setattr(walk, "decompress", counting)
     assert _ours(McapContainer(path), ["/other"]) == _reference(path, ["/other"])
     assert 0 < len(calls) < len(_chunk_offsets(path)) / 4  # /imu fills the other chunks
 
