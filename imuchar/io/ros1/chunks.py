@@ -12,27 +12,28 @@ import numpy as np
 import numpy.typing as npt
 from numpy.lib.stride_tricks import as_strided
 
+from imuchar.io.damage import Damage
 from imuchar.io.ros1.records import (
-    _CONN,
-    _MSG,
-    _SALVAGE_PIECE,
-    _U32,
     COMPRESSIONS,
-    _Bytes,
-    _Chunk,
-    _Connection,
-    _connection,
-    _Damage,
-    _Int,
-    _record,
+    CONN,
+    MSG,
+    SALVAGE_PIECE,
+    U32,
+    Chunk,
+    Connection,
+    parse_connection,
+    parse_record,
 )
 
+_Int = npt.NDArray[np.int64]
+_Bytes = npt.NDArray[np.uint8]
 
-def _decompress(chunk: _Chunk) -> tuple[bytes, str | None]:
+
+def decompress_chunk(chunk: Chunk) -> tuple[bytes, str | None]:
     """The decompressed chunk (or its readable prefix) and what went wrong, if anything."""
     data, kind = chunk.data, chunk.compression
     if kind not in COMPRESSIONS:
-        raise _Damage(f"unknown compression {kind[:20]!r}")
+        raise Damage(f"unknown compression {kind[:20]!r}")
     out: bytes | None = data if kind == "none" else None
     if out is None and chunk.problem is None:
         try:
@@ -43,8 +44,8 @@ def _decompress(chunk: _Chunk) -> tuple[bytes, str | None]:
         pieces: list[bytes] = []
         stream = bz2.BZ2Decompressor() if kind == "bz2" else lz4.frame.LZ4FrameDecompressor()
         try:
-            for i in range(0, len(data), _SALVAGE_PIECE):
-                pieces.append(stream.decompress(data[i : i + _SALVAGE_PIECE]))
+            for i in range(0, len(data), SALVAGE_PIECE):
+                pieces.append(stream.decompress(data[i : i + SALVAGE_PIECE]))
                 if stream.eof:
                     break
         except (OSError, ValueError, RuntimeError, EOFError):
@@ -59,7 +60,7 @@ def _decompress(chunk: _Chunk) -> tuple[bytes, str | None]:
 
 
 @dataclass(frozen=True)
-class _Records:
+class Records:
     """Message data records found in one chunk: connection, time, payload offset and size."""
 
     conn: _Int
@@ -70,18 +71,18 @@ class _Records:
     def __len__(self) -> int:
         return int(self.conn.size)
 
-    def take(self, keep: npt.NDArray[np.bool_] | _Int) -> _Records:
-        return _Records(self.conn[keep], self.time_ns[keep], self.offset[keep], self.size[keep])
+    def take(self, keep: npt.NDArray[np.bool_] | _Int) -> Records:
+        return Records(self.conn[keep], self.time_ns[keep], self.offset[keep], self.size[keep])
 
     @staticmethod
-    def join(parts: list[_Records]) -> _Records:
+    def join(parts: list[Records]) -> Records:
         if not parts:
             empty = np.zeros(0, np.int64)
-            return _Records(empty, empty, empty, empty)
+            return Records(empty, empty, empty, empty)
         if len(parts) == 1:
             return parts[0]
         fields = zip(*((p.conn, p.time_ns, p.offset, p.size) for p in parts), strict=True)
-        return _Records(*(np.concatenate(f) for f in fields))
+        return Records(*(np.concatenate(f) for f in fields))
 
 
 def _times(raw: _Bytes) -> _Int:
@@ -109,7 +110,7 @@ class _Layout:
 def _layout(buf: bytes, p: int, fields: dict[str, tuple[int, int]], width: int) -> _Layout:
     conn, time = fields.get("conn"), fields.get("time")
     if conn is None or time is None or conn[1] - conn[0] != 4 or time[1] - time[0] != 8:
-        raise _Damage("a message data record lacks its conn or time")
+        raise Damage("a message data record lacks its conn or time")
     varying = {*range(conn[0] - p, conn[1] - p), *range(time[0] - p, time[1] - p)}
     fixed = [i for i in range(width) if i not in varying]
     spans, start = [], fixed[0]
@@ -140,46 +141,46 @@ def _run(buf: bytes, arr: _Bytes, p: int, length: int, layout: _Layout) -> int:
     return count
 
 
-def _scan(buf: bytes, arr: _Bytes) -> tuple[_Records, list[_Connection], str | None, int]:
+def scan_chunk(buf: bytes, arr: _Bytes) -> tuple[Records, list[Connection], str | None, int]:
     """Every message data record of a chunk, in order; also its connection records.
 
     Returns the records, the connections, why the scan stopped early (or None) and the bytes
     read.
     """
     n, p = len(buf), 0
-    parts: list[_Records] = []
+    parts: list[Records] = []
     single: list[tuple[int, int, int, int]] = []
-    connections: list[_Connection] = []
+    connections: list[Connection] = []
     layouts: dict[tuple[int, ...], _Layout] = {}
     problem = None
     while p < n:
         try:
-            fields, op, start, end = _record(buf, p, n)
-            if op == _CONN:
-                connections.append(_connection(buf[p:start], fields, buf[start:end]))
-            if op != _MSG:
+            fields, op, start, end = parse_record(buf, p, n)
+            if op == CONN:
+                connections.append(parse_connection(buf[p:start], fields, buf[start:end]))
+            if op != MSG:
                 p = end
                 continue
             conn_at, time_at = fields.get("conn", (-1, -1)), fields.get("time", (-1, -1))
             key = (start - p, conn_at[0] - p, conn_at[1] - p, time_at[0] - p, time_at[1] - p)
             layout = layouts.get(key) or layouts.setdefault(key, _layout(buf, p, fields, start - p))
-        except _Damage as exc:
+        except Damage as exc:
             problem = f"a record inside it does not parse ({exc})"
             break
         k = _run(buf, arr, p, end - p, layout)
         if k == 1:
-            conn = _U32.unpack_from(buf, p + layout.conn_at)[0]
+            conn = U32.unpack_from(buf, p + layout.conn_at)[0]
             sec, nsec = struct.unpack_from("<II", buf, p + layout.time_at)
             single.append((conn, sec * 1_000_000_000 + nsec, start, end - start))
             p = end
             continue
         if single:
-            parts.append(_Records(*np.array(single, np.int64).reshape(-1, 4).T))
+            parts.append(Records(*np.array(single, np.int64).reshape(-1, 4).T))
             single = []
         rows = as_strided(arr[p:], (k, layout.width), (end - p, 1), writeable=False)
         first = p + layout.width
         parts.append(
-            _Records(
+            Records(
                 _u32s(rows[:, layout.conn_at : layout.conn_at + 4]),
                 _times(rows[:, layout.time_at : layout.time_at + 8]),
                 first + (end - p) * np.arange(k, dtype=np.int64),
@@ -188,20 +189,20 @@ def _scan(buf: bytes, arr: _Bytes) -> tuple[_Records, list[_Connection], str | N
         )
         p += k * (end - p)
     if single:
-        parts.append(_Records(*np.array(single, np.int64).reshape(-1, 4).T))
-    return _Records.join(parts), connections, problem, p
+        parts.append(Records(*np.array(single, np.int64).reshape(-1, 4).T))
+    return Records.join(parts), connections, problem, p
 
 
 def _message_at(buf: bytes, p: int) -> int:
     """The message data record at ``p``, or after the connection records that start there."""
     for _ in range(64):
-        _, op, _, end = _record(buf, p, len(buf))
-        if op == _MSG:
+        _, op, _, end = parse_record(buf, p, len(buf))
+        if op == MSG:
             return p
-        if op != _CONN:
+        if op != CONN:
             break
         p = end
-    raise _Damage("an index offset points at no message data record")
+    raise Damage("an index offset points at no message data record")
 
 
 def _message_fields(
@@ -225,11 +226,11 @@ def _message_fields(
 
 def _records_at_index(
     buf: bytes, arr: _Bytes, index: dict[int, npt.NDArray[np.void]], wanted: Collection[int]
-) -> _Records:
+) -> Records:
     """The records of connections ``wanted`` at the offsets the chunk's index data gives."""
     have = [c for c in wanted if c in index]
     if not have:
-        return _Records.join([])
+        return Records.join([])
     offs = np.concatenate([index[c]["offset"] for c in have]).astype(np.int64)
     conns = np.concatenate([np.full(index[c].size, c, np.int64) for c in have])
     if len(have) > 1 or (np.diff(offs) < 0).any():  # C++ rosbag orders its index by time
@@ -237,51 +238,51 @@ def _records_at_index(
         offs, conns = offs[order], conns[order]
     n = arr.size
     if offs.size == 0 or offs.min() < 0 or offs.max() + 8 > n:
-        raise _Damage("index offsets outside the chunk")
+        raise Damage("index offsets outside the chunk")
     first = _message_at(buf, int(offs[0]))
-    fields, _, start, _ = _record(buf, first, n)
+    fields, _, start, _ = parse_record(buf, first, n)
     layout = _layout(buf, first, fields, start - first)
     if offs.max() + layout.width > n:
-        raise _Damage("index offsets outside the chunk")
+        raise Damage("index offsets outside the chunk")
     op_at = fields["op"][0] - first
     hl, op, conn, times, sizes = _message_fields(arr, offs, layout, op_at)
-    bad = np.flatnonzero((hl != layout.width - 8) | (op != _MSG))
+    bad = np.flatnonzero((hl != layout.width - 8) | (op != MSG))
     for i in bad:  # offsets that point at a connection record before a message
         offs[i] = _message_at(buf, int(offs[i]))
     if bad.size:
         if offs.max() + layout.width > n:
-            raise _Damage("index offsets outside the chunk")
+            raise Damage("index offsets outside the chunk")
         hl, op, conn, times, sizes = _message_fields(arr, offs, layout, op_at)
-        if (hl != layout.width - 8).any() or (op != _MSG).any():
-            raise _Damage("message data records of two shapes")
+        if (hl != layout.width - 8).any() or (op != MSG).any():
+            raise Damage("message data records of two shapes")
     if (conn != conns).any():
-        raise _Damage("the index data disagrees with the records")
+        raise Damage("the index data disagrees with the records")
     if (offs + layout.width + sizes > n).any():
-        raise _Damage("a message runs past the end of its chunk")
-    return _Records(conns, times, offs + layout.width, sizes)
+        raise Damage("a message runs past the end of its chunk")
+    return Records(conns, times, offs + layout.width, sizes)
 
 
 @dataclass(frozen=True)
-class _Read:
+class ChunkRead:
     """What one chunk gave: the wanted records, its buffer, and what went wrong."""
 
-    records: _Records
+    records: Records
     buffer: _Bytes
     problem: str | None
     missing: int  # decompressed bytes that the damage took
     scanned: int  # decompressed bytes read
 
 
-def _read_chunk(chunk: _Chunk, ids: Collection[int]) -> _Read:
+def read_chunk(chunk: Chunk, ids: Collection[int]) -> ChunkRead:
     """Decompress a chunk and find the message records of connections ``ids`` in it."""
-    buf, problem = _decompress(chunk)
+    buf, problem = decompress_chunk(chunk)
     arr = np.frombuffer(buf, np.uint8)
     if chunk.index is not None and problem is None:
         try:
-            return _Read(_records_at_index(buf, arr, chunk.index, ids), arr, None, 0, len(buf))
-        except _Damage:
+            return ChunkRead(_records_at_index(buf, arr, chunk.index, ids), arr, None, 0, len(buf))
+        except Damage:
             pass  # the index data and the records disagree: the scan below decides
-    records, _, stopped, scanned = _scan(buf, arr)
+    records, _, stopped, scanned = scan_chunk(buf, arr)
     records = records.take(np.isin(records.conn, list(ids)))
     problem = problem or stopped
-    return _Read(records, arr, problem, max(chunk.size - scanned, 0) if problem else 0, scanned)
+    return ChunkRead(records, arr, problem, max(chunk.size - scanned, 0) if problem else 0, scanned)

@@ -9,8 +9,10 @@ from dataclasses import dataclass, replace
 from typing import BinaryIO
 
 import numpy as np
+import numpy.typing as npt
 
 from imuchar.errors import LogError, LogFormatError
+from imuchar.io.damage import Damage
 from imuchar.io.files import require_file
 from imuchar.io.messages import (
     Container,
@@ -20,33 +22,33 @@ from imuchar.io.messages import (
     normalise_type,
     part_topics,
 )
-from imuchar.io.ros1.chunks import _decompress, _read_chunk, _Records, _scan
+from imuchar.io.ros1.chunks import Records, decompress_chunk, read_chunk, scan_chunk
 from imuchar.io.ros1.records import (
-    _BAG,
+    BAG,
     MAGIC,
-    _Bytes,
-    _Chunk,
-    _chunk,
-    _chunk_at,
-    _ChunkInfo,
-    _Connection,
-    _Damage,
-    _file_record,
-    _index_times,
-    _read_index,
-    _Skip,
-    _uint,
-    _value,
-    _walk,
+    Chunk,
+    ChunkInfo,
+    Connection,
+    Skip,
+    chunk_at,
+    chunk_of,
+    field_value,
+    file_record,
+    index_times,
+    read_index,
+    uint_field,
+    walk_chunks,
 )
 
 __all__ = ["Ros1BagContainer"]
 
+_Bytes = npt.NDArray[np.uint8]
+
 
 @dataclass(frozen=True)
 class _Summary:
-    connections: dict[int, _Connection]
-    infos: list[_ChunkInfo] | None  # None: no usable index, read the chunks one by one
+    connections: dict[int, Connection]
+    infos: list[ChunkInfo] | None  # None: no usable index, read the chunks one by one
     announced_chunks: int  # chunk_count of the bag header (0 if unknown)
     cut_short: bool  # the header points past the end of the file
     topics: tuple[TopicInfo, ...]
@@ -222,14 +224,17 @@ class Ros1BagContainer:
     def _load(self, file: BinaryIO) -> _Summary:
         size, announced, index_pos, conn_count, cut_short = self._file_bytes, 0, 0, 0, False
         try:
-            rec = _file_record(file, size, len(MAGIC))
+            rec = file_record(file, size, len(MAGIC))
             h, f = rec.header, rec.fields
-            if rec.op != _BAG:
-                raise _Damage("the bag header record is missing")
-            index_pos, conn_count = _uint(h, f, "index_pos", 8), _uint(h, f, "conn_count", 4)
-            announced = _uint(h, f, "chunk_count", 4)
-            encrypted = "encryptor" in f and _value(h, f, "encryptor")
-        except _Damage as exc:
+            if rec.op != BAG:
+                raise Damage("the bag header record is missing")
+            index_pos, conn_count = (
+                uint_field(h, f, "index_pos", 8),
+                uint_field(h, f, "conn_count", 4),
+            )
+            announced = uint_field(h, f, "chunk_count", 4)
+            encrypted = "encryptor" in f and field_value(h, f, "encryptor")
+        except Damage as exc:
             why = f"its bag header is damaged ({exc})"
         else:
             if encrypted:
@@ -244,19 +249,19 @@ class Ros1BagContainer:
                 cut_short = True
             else:
                 try:
-                    conns, infos = _read_index(file, size, index_pos, conn_count, announced)
+                    conns, infos = read_index(file, size, index_pos, conn_count, announced)
                     return self._indexed_summary(file, conns, infos)
-                except _Damage as exc:
+                except Damage as exc:
                     why = f"its index is damaged or cut ({exc})"
         self._warn(f"{self.path}: {why}; reading its chunks one by one from the start")
         summary = self._walked_summary(file)
         return replace(summary, announced_chunks=announced, cut_short=cut_short)
 
     def _indexed_summary(
-        self, file: BinaryIO, conns: dict[int, _Connection], infos: list[_ChunkInfo]
+        self, file: BinaryIO, conns: dict[int, Connection], infos: list[ChunkInfo]
     ) -> _Summary:
         stats: dict[int, list[int]] = {}
-        edges: dict[int, _Chunk | None] = {}
+        edges: dict[int, Chunk | None] = {}
         for c in conns:
             holding = [i for i in infos if i.counts.get(c)]
             if not holding:
@@ -265,19 +270,19 @@ class Ros1BagContainer:
             for info, pick in ((holding[0], 0), (holding[-1], 1)):
                 if info.pos not in edges:
                     try:
-                        edges[info.pos] = _chunk(
+                        edges[info.pos] = chunk_of(
                             file,
                             self._file_bytes,
-                            _file_record(file, self._file_bytes, info.pos),
+                            file_record(file, self._file_bytes, info.pos),
                             len(info.counts),
                             with_data=False,
                         )
-                    except _Damage:
+                    except Damage:
                         edges[info.pos] = None
                 chunk = edges[info.pos]
                 entries = chunk.index.get(c) if chunk is not None and chunk.index else None
                 if entries is not None and entries.size:
-                    ns = _index_times(entries)
+                    ns = index_times(entries)
                     times.append(int(ns.min() if pick == 0 else ns.max()))
                 else:
                     times.append(info.start_ns if pick == 0 else info.end_ns)
@@ -285,20 +290,20 @@ class Ros1BagContainer:
         return self._summarise(conns, stats, infos)
 
     def _walked_summary(self, file: BinaryIO) -> _Summary:
-        conns: dict[int, _Connection] = {}
+        conns: dict[int, Connection] = {}
         stats: dict[int, list[int]] = {}
         for decompress_all in (False, True):
-            for item in _walk(file, self._file_bytes, conns):
-                if isinstance(item, _Skip):
+            for item in walk_chunks(file, self._file_bytes, conns):
+                if isinstance(item, Skip):
                     continue
                 if item.index and not decompress_all and all(c in conns for c in item.index):
-                    by_conn = {c: _index_times(e) for c, e in item.index.items()}
+                    by_conn = {c: index_times(e) for c, e in item.index.items()}
                 else:  # learn the connections inside, count the records that parse
                     try:
-                        buf, _ = _decompress(item)
-                    except _Damage:
+                        buf, _ = decompress_chunk(item)
+                    except Damage:
                         continue
-                    records, found, _, _ = _scan(buf, np.frombuffer(buf, np.uint8))
+                    records, found, _, _ = scan_chunk(buf, np.frombuffer(buf, np.uint8))
                     conns.update((c.conn, c) for c in found if c.conn not in conns)
                     if decompress_all:
                         continue
@@ -324,12 +329,12 @@ class Ros1BagContainer:
 
     def _summarise(
         self,
-        conns: dict[int, _Connection],
+        conns: dict[int, Connection],
         stats: dict[int, list[int]],
-        infos: list[_ChunkInfo] | None,
+        infos: list[ChunkInfo] | None,
     ) -> _Summary:
         """The topics from connections and per-connection [count, first ns, last ns]."""
-        by_topic: dict[str, list[_Connection]] = {}
+        by_topic: dict[str, list[Connection]] = {}
         for c in sorted(conns):
             by_topic.setdefault(conns[c].topic, []).append(conns[c])
         topics, topic_conns = [], {}
@@ -364,14 +369,14 @@ class Ros1BagContainer:
         origin = min((s[1] for s in stats.values()), default=None)
         return _Summary(conns, infos, 0, False, tuple(topics), topic_conns, origin)
 
-    def _infos(self, summary: _Summary) -> list[_ChunkInfo]:
+    def _infos(self, summary: _Summary) -> list[ChunkInfo]:
         """The chunk infos of the index, or of this part of it."""
         infos = summary.infos or []
         return infos if self._part is None else infos[self._part[0] : self._part[1]]
 
     def _indexed_chunks(
         self, file: BinaryIO, summary: _Summary, wanted: dict[int, str]
-    ) -> Iterator[tuple[_Records, _Bytes, int]]:
+    ) -> Iterator[tuple[Records, _Bytes, int]]:
         """The wanted records of every chunk the index lists (of this part) that holds some."""
         for info in self._infos(summary):
             ids = [c for c in wanted if info.counts.get(c)]
@@ -379,9 +384,9 @@ class Ros1BagContainer:
                 continue
             expected = sum(info.counts[c] for c in ids)
             try:
-                chunk = _chunk_at(file, self._file_bytes, info)
-                got = _read_chunk(chunk, ids)
-            except _Damage as exc:
+                chunk = chunk_at(file, self._file_bytes, info)
+                got = read_chunk(chunk, ids)
+            except Damage as exc:
                 span = self._span(summary, info.start_ns, info.end_ns)
                 self._lost(wanted, info.pos, str(exc), f"{expected} of its {expected}", span)
                 continue
@@ -397,22 +402,22 @@ class Ros1BagContainer:
 
     def _walked_chunks(
         self, file: BinaryIO, summary: _Summary, wanted: dict[int, str]
-    ) -> Iterator[tuple[_Records, _Bytes, int]]:
+    ) -> Iterator[tuple[Records, _Bytes, int]]:
         """The wanted records of every chunk found from the start of the file."""
         ids, seen, read, read_bytes, inflated, tail_lost = list(wanted), 0, 0, 0, 0, False
         last: int | None = None
-        pending: list[_Skip] = []
-        for item in _walk(file, self._file_bytes, dict(summary.connections)):
+        pending: list[Skip] = []
+        for item in walk_chunks(file, self._file_bytes, dict(summary.connections)):
             tail_lost = item.end >= self._file_bytes and (
-                isinstance(item, _Skip) or item.problem is not None
+                isinstance(item, Skip) or item.problem is not None
             )
-            if isinstance(item, _Chunk):
+            if isinstance(item, Chunk):
                 seen += 1
                 try:
-                    got = _read_chunk(item, ids)
-                except _Damage as exc:
-                    item = _Skip(item.pos, item.end, f"a chunk: {exc}")
-            if isinstance(item, _Skip):
+                    got = read_chunk(item, ids)
+                except Damage as exc:
+                    item = Skip(item.pos, item.end, f"a chunk: {exc}")
+            if isinstance(item, Skip):
                 pending.append(item)
                 continue
             records = got.records
@@ -467,10 +472,10 @@ class Ros1BagContainer:
     def _skips(
         self,
         summary: _Summary,
-        skips: list[_Skip],
+        skips: list[Skip],
         per_byte: float,
         before: int | None,
-        records: _Records | None,
+        records: Records | None,
     ) -> None:
         """Warn about bytes of the file skipped by the sequential parse."""
         after = None if records is None else int(records.time_ns.min())
@@ -489,7 +494,7 @@ class Ros1BagContainer:
 
 
 def _split(
-    records: _Records, buffer: _Bytes, wanted: dict[int, str], position: int
+    records: Records, buffer: _Bytes, wanted: dict[int, str], position: int
 ) -> Iterator[RawBatch]:
     """One batch per topic of the wanted records of a chunk."""
     topics = dict.fromkeys(wanted.values())

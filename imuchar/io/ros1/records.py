@@ -1,6 +1,6 @@
 """The records of a ROS 1 bag file: header fields, connections, chunks and the index.
 
-Without a usable index, :func:`_walk` finds the chunks from the start of the file.  What a
+Without a usable index, :func:`walk_chunks` finds the chunks from the start of the file.  What a
 decompressed chunk holds is read by :mod:`imuchar.io.ros1.chunks`.
 """
 
@@ -14,6 +14,8 @@ from typing import BinaryIO, Literal
 import numpy as np
 import numpy.typing as npt
 
+from imuchar.io.damage import Damage
+
 __all__ = ["COMPRESSIONS", "MAGIC", "Compression"]
 
 #: The first bytes of every ROS 1 bag of format 2.0.
@@ -22,20 +24,16 @@ Compression = Literal["none", "bz2", "lz4"]
 #: The chunk compressions of the format (lz4 is the LZ4 frame format).
 COMPRESSIONS: tuple[Compression, ...] = ("none", "bz2", "lz4")
 
-_MSG, _BAG, _IDX, _CHUNK, _INFO, _CONN = 2, 3, 4, 5, 6, 7
+MSG, BAG, _IDX, _CHUNK, _INFO, CONN = 2, 3, 4, 5, 6, 7
 _MAX_HEADER = 1 << 20  # record headers hold a few short fields; more means damage
 _CHUNK_MARK = b"\x04\x00\x00\x00op=\x05"  # the op field of a chunk record header
 _SEARCH_BLOCK = 1 << 20
-_SALVAGE_PIECE = 1 << 16
-_U32 = struct.Struct("<I")
+SALVAGE_PIECE = 1 << 16
+U32 = struct.Struct("<I")
 _IDX_DTYPE = np.dtype([("sec", "<u4"), ("nsec", "<u4"), ("offset", "<u4")])
 _INFO_DTYPE = np.dtype([("conn", "<u4"), ("count", "<u4")])
 _Int = npt.NDArray[np.int64]
 _Bytes = npt.NDArray[np.uint8]
-
-
-class _Damage(Exception):
-    """A record that does not parse; the message says why (never leaves this package)."""
 
 
 # --- record headers -------------------------------------------------------------------------
@@ -47,55 +45,55 @@ def _fields(buf: bytes, start: int, end: int) -> dict[str, tuple[int, int]]:
     p = start
     while p < end:
         if p + 4 > end:
-            raise _Damage("a header field is cut")
-        q = p + 4 + _U32.unpack_from(buf, p)[0]
+            raise Damage("a header field is cut")
+        q = p + 4 + U32.unpack_from(buf, p)[0]
         eq = buf.find(b"=", p + 4, q)
         if q > end or eq < 0:
-            raise _Damage("a header field does not parse")
+            raise Damage("a header field does not parse")
         found[buf[p + 4 : eq].decode("ascii", "replace")] = (eq + 1, q)
         p = q
     return found
 
 
-def _value(buf: bytes, fields: dict[str, tuple[int, int]], name: str, size: int = -1) -> bytes:
+def field_value(buf: bytes, fields: dict[str, tuple[int, int]], name: str, size: int = -1) -> bytes:
     if name not in fields:
-        raise _Damage(f"a record header lacks its {name!r} field")
+        raise Damage(f"a record header lacks its {name!r} field")
     start, end = fields[name]
     if size >= 0 and end - start != size:
-        raise _Damage(f"the {name!r} field has {end - start} bytes instead of {size}")
+        raise Damage(f"the {name!r} field has {end - start} bytes instead of {size}")
     return buf[start:end]
 
 
-def _uint(buf: bytes, fields: dict[str, tuple[int, int]], name: str, size: int) -> int:
-    return int.from_bytes(_value(buf, fields, name, size), "little")
+def uint_field(buf: bytes, fields: dict[str, tuple[int, int]], name: str, size: int) -> int:
+    return int.from_bytes(field_value(buf, fields, name, size), "little")
 
 
 def _time(buf: bytes, fields: dict[str, tuple[int, int]], name: str) -> int:
-    sec, nsec = struct.unpack("<II", _value(buf, fields, name, 8))
+    sec, nsec = struct.unpack("<II", field_value(buf, fields, name, 8))
     return int(sec) * 1_000_000_000 + int(nsec)
 
 
 def _text(buf: bytes, fields: dict[str, tuple[int, int]], name: str) -> str:
-    return _value(buf, fields, name).decode("utf-8", "replace")
+    return field_value(buf, fields, name).decode("utf-8", "replace")
 
 
-def _record(buf: bytes, p: int, n: int) -> tuple[dict[str, tuple[int, int]], int, int, int]:
+def parse_record(buf: bytes, p: int, n: int) -> tuple[dict[str, tuple[int, int]], int, int, int]:
     """(fields, op, data start, data end) of the record at ``p`` in ``buf[:n]``."""
     if p + 8 > n:
-        raise _Damage("a record is cut")
-    length = _U32.unpack_from(buf, p)[0]
+        raise Damage("a record is cut")
+    length = U32.unpack_from(buf, p)[0]
     if length > n - p - 8:
-        raise _Damage("a record header runs past the end")
+        raise Damage("a record header runs past the end")
     fields = _fields(buf, p + 4, p + 4 + length)
     start = p + 8 + length
-    size = _U32.unpack_from(buf, start - 4)[0]
+    size = U32.unpack_from(buf, start - 4)[0]
     if size > n - start:
-        raise _Damage("a record runs past the end")
-    return fields, _uint(buf, fields, "op", 1), start, start + size
+        raise Damage("a record runs past the end")
+    return fields, uint_field(buf, fields, "op", 1), start, start + size
 
 
 @dataclass(frozen=True)
-class _Connection:
+class Connection:
     """A connection record: one publisher of one topic."""
 
     conn: int
@@ -105,10 +103,10 @@ class _Connection:
     definition: str
 
 
-def _connection(header: bytes, fields: dict[str, tuple[int, int]], data: bytes) -> _Connection:
+def parse_connection(header: bytes, fields: dict[str, tuple[int, int]], data: bytes) -> Connection:
     inner = _fields(data, 0, len(data))
-    return _Connection(
-        conn=_uint(header, fields, "conn", 4),
+    return Connection(
+        conn=uint_field(header, fields, "conn", 4),
         topic=_text(header, fields, "topic"),
         msgtype=_text(data, inner, "type"),
         md5sum=_text(data, inner, "md5sum"),
@@ -122,7 +120,7 @@ def _connection(header: bytes, fields: dict[str, tuple[int, int]], data: bytes) 
 
 
 @dataclass(frozen=True)
-class _FileRecord:
+class FileRecord:
     pos: int
     op: int
     header: bytes
@@ -141,24 +139,24 @@ def _read(file: BinaryIO, pos: int, size: int) -> bytes:
     return file.read(size)
 
 
-def _file_record(file: BinaryIO, size: int, pos: int) -> _FileRecord:
+def file_record(file: BinaryIO, size: int, pos: int) -> FileRecord:
     head = _read(file, pos, 4)
     if len(head) < 4:
-        raise _Damage(f"a record at byte {pos} is cut")
-    length = _U32.unpack(head)[0]
+        raise Damage(f"a record at byte {pos} is cut")
+    length = U32.unpack(head)[0]
     if length > min(_MAX_HEADER, size - pos - 8):
-        raise _Damage(f"the record header at byte {pos} does not parse")
+        raise Damage(f"the record header at byte {pos} does not parse")
     header = _read(file, pos + 4, length + 4)
     fields = _fields(header, 0, length)
-    data_len = _U32.unpack_from(header, length)[0]
+    data_len = U32.unpack_from(header, length)[0]
     data_pos = pos + 8 + length
     cut = data_len > size - data_pos
-    op = _uint(header, fields, "op", 1)
-    return _FileRecord(pos, op, header, fields, data_pos, min(data_len, size - data_pos), cut)
+    op = uint_field(header, fields, "op", 1)
+    return FileRecord(pos, op, header, fields, data_pos, min(data_len, size - data_pos), cut)
 
 
 @dataclass(frozen=True)
-class _ChunkInfo:
+class ChunkInfo:
     pos: int
     start_ns: int
     end_ns: int
@@ -166,7 +164,7 @@ class _ChunkInfo:
 
 
 @dataclass(frozen=True)
-class _Chunk:
+class Chunk:
     """A chunk record as read from the file, with the index data records that follow it."""
 
     pos: int
@@ -183,42 +181,42 @@ class _Chunk:
         return sum(self.index[c].size for c in conns if c in self.index)
 
 
-def _chunk(
-    file: BinaryIO, size: int, rec: _FileRecord, n_index: int = -1, *, with_data: bool = True
-) -> _Chunk:
+def chunk_of(
+    file: BinaryIO, size: int, rec: FileRecord, n_index: int = -1, *, with_data: bool = True
+) -> Chunk:
     """The chunk of record ``rec`` with its data and the index data records after it."""
     if rec.op != _CHUNK:
-        raise _Damage(f"no chunk record at byte {rec.pos}")
+        raise Damage(f"no chunk record at byte {rec.pos}")
     compression = _text(rec.header, rec.fields, "compression")
-    usize = _uint(rec.header, rec.fields, "size", 4)
+    usize = uint_field(rec.header, rec.fields, "size", 4)
     data = _read(file, rec.data_pos, rec.data_len) if with_data else b""
     index: dict[int, npt.NDArray[np.void]] = {}
     end = rec.end
     while not rec.cut and end < size and len(index) != n_index:
         try:
-            idx = _file_record(file, size, end)
+            idx = file_record(file, size, end)
             if idx.op != _IDX or idx.cut:
                 break
-            if _uint(idx.header, idx.fields, "ver", 4) != 1:
-                raise _Damage("unknown index data version")
+            if uint_field(idx.header, idx.fields, "ver", 4) != 1:
+                raise Damage("unknown index data version")
             entries = np.frombuffer(_read(file, idx.data_pos, idx.data_len), _IDX_DTYPE)
-        except (_Damage, ValueError):
+        except (Damage, ValueError):
             break
-        if entries.size != _uint(idx.header, idx.fields, "count", 4):
+        if entries.size != uint_field(idx.header, idx.fields, "count", 4):
             break
-        index[_uint(idx.header, idx.fields, "conn", 4)] = entries
+        index[uint_field(idx.header, idx.fields, "conn", 4)] = entries
         end = idx.end
     cut = "its data runs past the end of the file" if rec.cut else None
-    return _Chunk(rec.pos, end, compression, usize, data, cut, index or None)
+    return Chunk(rec.pos, end, compression, usize, data, cut, index or None)
 
 
-def _index_times(entries: npt.NDArray[np.void]) -> _Int:
+def index_times(entries: npt.NDArray[np.void]) -> _Int:
     times: _Int = entries["sec"].astype(np.int64) * 1_000_000_000 + entries["nsec"]
     return times
 
 
-def _chunk_at(file: BinaryIO, size: int, info: _ChunkInfo) -> _Chunk:
-    chunk = _chunk(file, size, _file_record(file, size, info.pos), len(info.counts))
+def chunk_at(file: BinaryIO, size: int, info: ChunkInfo) -> Chunk:
+    chunk = chunk_of(file, size, file_record(file, size, info.pos), len(info.counts))
     if chunk.index is not None and any(chunk.count((c,)) != n for c, n in info.counts.items()):
         return replace(chunk, index=None)
     return chunk
@@ -233,12 +231,12 @@ def _find_chunk(file: BinaryIO, size: int, start: int) -> int | None:
         hit = block.find(_CHUNK_MARK, pos - base)
         while 0 <= hit < pos - base + _SEARCH_BLOCK:
             for r in range(max(0, hit - 512), hit - 3):
-                length = _U32.unpack_from(block, r)[0]
+                length = U32.unpack_from(block, r)[0]
                 if r + 4 + length < hit + 8 or length > 512 or r + 8 + length > len(block):
                     continue
                 try:
                     fields = _fields(block, r + 4, r + 4 + length)
-                except _Damage:
+                except Damage:
                     continue
                 if fields.get("op") == (hit + 7, hit + 8) and "compression" in fields:
                     return base + r
@@ -248,7 +246,7 @@ def _find_chunk(file: BinaryIO, size: int, start: int) -> int | None:
 
 
 @dataclass(frozen=True)
-class _Skip:
+class Skip:
     """Bytes that the sequential parse could not read."""
 
     start: int
@@ -256,22 +254,24 @@ class _Skip:
     reason: str
 
 
-def _walk(
-    file: BinaryIO, size: int, connections: dict[int, _Connection]
-) -> Iterator[_Chunk | _Skip]:
+def walk_chunks(
+    file: BinaryIO, size: int, connections: dict[int, Connection]
+) -> Iterator[Chunk | Skip]:
     """The chunks of a bag from the start of the file, without its index; learns connections."""
     pos = len(MAGIC)
     while pos < size:
         try:
-            rec = _file_record(file, size, pos)
+            rec = file_record(file, size, pos)
             if rec.op == _CHUNK:
-                chunk = _chunk(file, size, rec)
-            elif rec.op == _CONN and not rec.cut:
-                conn = _connection(rec.header, rec.fields, _read(file, rec.data_pos, rec.data_len))
+                chunk = chunk_of(file, size, rec)
+            elif rec.op == CONN and not rec.cut:
+                conn = parse_connection(
+                    rec.header, rec.fields, _read(file, rec.data_pos, rec.data_len)
+                )
                 connections.setdefault(conn.conn, conn)
-        except _Damage as exc:
+        except Damage as exc:
             found = _find_chunk(file, size, pos + 1)
-            yield _Skip(pos, size if found is None else found, str(exc))
+            yield Skip(pos, size if found is None else found, str(exc))
             pos = size if found is None else found
             continue
         if rec.op != _CHUNK:
@@ -290,56 +290,56 @@ def _walk(
                 chunk = replace(chunk, end=pos, data=data, problem=why)
         yield chunk
         if pos > chunk.end:  # its index data was right, what follows is damaged
-            yield _Skip(chunk.end, pos, problem or "a record does not parse")
+            yield Skip(chunk.end, pos, problem or "a record does not parse")
 
 
 def _problem_at(file: BinaryIO, size: int, pos: int) -> str | None:
     try:
-        _file_record(file, size, pos)
-    except _Damage as exc:
+        file_record(file, size, pos)
+    except Damage as exc:
         return str(exc)
     return None
 
 
-def _read_index(
+def read_index(
     file: BinaryIO, size: int, index_pos: int, conn_count: int, chunk_count: int
-) -> tuple[dict[int, _Connection], list[_ChunkInfo]]:
+) -> tuple[dict[int, Connection], list[ChunkInfo]]:
     """The connection and chunk info records from ``index_pos`` to the end of the file."""
-    connections: dict[int, _Connection] = {}
-    infos: list[_ChunkInfo] = []
+    connections: dict[int, Connection] = {}
+    infos: list[ChunkInfo] = []
     pos = index_pos
     while pos < size:
-        rec = _file_record(file, size, pos)
+        rec = file_record(file, size, pos)
         if rec.cut:
-            raise _Damage(f"the index is cut at byte {size}")
+            raise Damage(f"the index is cut at byte {size}")
         data = _read(file, rec.data_pos, rec.data_len)
-        if rec.op == _CONN:
-            conn = _connection(rec.header, rec.fields, data)
+        if rec.op == CONN:
+            conn = parse_connection(rec.header, rec.fields, data)
             connections[conn.conn] = conn
         elif rec.op == _INFO:
             h, f = rec.header, rec.fields
             counts = np.frombuffer(data, _INFO_DTYPE) if len(data) % 8 == 0 else None
             if (
-                _uint(h, f, "ver", 4) != 1
+                uint_field(h, f, "ver", 4) != 1
                 or counts is None
-                or counts.size != _uint(h, f, "count", 4)
+                or counts.size != uint_field(h, f, "count", 4)
             ):
-                raise _Damage(f"the chunk info record at byte {pos} does not parse")
-            chunk_pos = _uint(h, f, "chunk_pos", 8)
+                raise Damage(f"the chunk info record at byte {pos} does not parse")
+            chunk_pos = uint_field(h, f, "chunk_pos", 8)
             if not len(MAGIC) <= chunk_pos < index_pos:
-                raise _Damage(f"a chunk info points at byte {chunk_pos}, outside the chunks")
+                raise Damage(f"a chunk info points at byte {chunk_pos}, outside the chunks")
             by_conn = {int(c): int(n) for c, n in zip(counts["conn"], counts["count"], strict=True)}
             infos.append(
-                _ChunkInfo(chunk_pos, _time(h, f, "start_time"), _time(h, f, "end_time"), by_conn)
+                ChunkInfo(chunk_pos, _time(h, f, "start_time"), _time(h, f, "end_time"), by_conn)
             )
         else:
-            raise _Damage(f"an unexpected record (op {rec.op}) at byte {pos}")
+            raise Damage(f"an unexpected record (op {rec.op}) at byte {pos}")
         pos = rec.end
     if len(connections) != conn_count or len(infos) != chunk_count:
-        raise _Damage(
+        raise Damage(
             f"it holds {len(connections)} of {conn_count} connections and {len(infos)} of "
             f"{chunk_count} chunk infos"
         )
     if any(c not in connections for info in infos for c in info.counts):
-        raise _Damage("a chunk info names a connection that the index lacks")
+        raise Damage("a chunk info names a connection that the index lacks")
     return connections, sorted(infos, key=lambda i: i.pos)
