@@ -24,28 +24,29 @@ from imuchar.errors import (
     LogFormatError,
     LogNotFoundError,
 )
+from imuchar.io.damage import Damage
 from imuchar.io.messages import Container, RawBatch, TopicInfo
 from imuchar.io.ros2.layout import (
     METADATA,
-    _File,
-    _file_of,
-    _Layout,
-    _not_a_bag,
-    _parse_metadata,
-    _scan_folder,
+    BagLayout,
+    StorageFile,
+    file_of,
+    not_a_bag,
+    parse_metadata,
+    scan_folder,
 )
 from imuchar.io.ros2.sqlite import (
-    _connect,
-    _copy_prefix,
-    _cut_short,
-    _db_definitions,
-    _db_summary,
-    _db_topics,
-    _fetch_page,
-    _offsets,
-    _Page,
-    _rows_until_error,
-    _split,
+    Page,
+    copy_prefix,
+    cut_short,
+    db_definitions,
+    db_summary,
+    db_topics,
+    fetch_page,
+    offsets_of,
+    open_db,
+    rows_until_error,
+    split_page,
 )
 
 if TYPE_CHECKING:
@@ -58,10 +59,6 @@ __all__ = ["PAGE_ROWS", "Ros2BagContainer"]
 PAGE_ROWS = 10_000
 
 _I64 = npt.NDArray[np.int64]
-
-
-class _Damage(Exception):
-    """A storage file that could not be read (further); caught inside this module."""
 
 
 def _decompress(messages: Sequence[bytes]) -> tuple[list[bytes], _I64]:
@@ -141,28 +138,28 @@ class Ros2BagContainer:
         self.size_bytes = sum(self._sizes)
 
     # -- finding the bag -------------------------------------------------------------------
-    def _find(self, target: Path) -> _Layout:
+    def _find(self, target: Path) -> BagLayout:
         if not target.exists():
             raise LogNotFoundError(f"{target}: no such file or folder; check the path")
         if target.is_file():
             if target.name == METADATA:
                 return self._find(target.parent)
-            lone = _file_of(target)
+            lone = file_of(target)
             if lone is None or lone.storage != "sqlite3":
                 raise LogFormatError(
                     f"{target} is not a ROS 2 bag: expected a rosbag2 folder (metadata.yaml "
                     "beside .db3 or .mcap files) or a .db3 file; an .mcap file is read as MCAP"
                 )
-            return _Layout((lone,))
-        files = _scan_folder(target)
+            return BagLayout((lone,))
+        files = scan_folder(target)
         if (target / METADATA).is_file():
             try:
-                layout = _parse_metadata(target)
+                layout = parse_metadata(target)
             except LogError as exc:
                 if not files:
                     raise LogError(f"{exc}; and no .db3 or .mcap file is beside it") from exc
                 self._warn(f"{exc}; reading the {len(files)} storage file(s) without it")
-                return _Layout(files)
+                return BagLayout(files)
             present = tuple(f for f in layout.files if f.path.is_file())
             lost = [f.path.name for f in layout.files if not f.path.is_file()]
             if not present:
@@ -177,19 +174,19 @@ class Ros2BagContainer:
                 )
             return dataclasses.replace(layout, files=present)
         if not files:
-            raise _not_a_bag(target)
+            raise not_a_bag(target)
         kinds = " and ".join(sorted({f.path.suffix for f in files}))
         self._warn(
             f"{target}: no {METADATA}; reading its {len(files)} {kinds} file(s) without "
             "it, counts and times from the files (ros2 bag reindex rebuilds it)"
         )
-        return _Layout(files)
+        return BagLayout(files)
 
     def _warn(self, line: str) -> None:
         if line not in self.warnings:
             self.warnings.append(line)
 
-    def _readable(self, file: _File) -> Path:
+    def _readable(self, file: StorageFile) -> Path:
         """The path to read ``file`` at: itself, or a copy in a scratch folder.
 
         A zstd-compressed file is decompressed.  An SQLite file cut inside a page is copied
@@ -206,7 +203,7 @@ class Ros2BagContainer:
                 ) from exc
         return self._local[file.path]
 
-    def _prepare(self, file: _File) -> Path:
+    def _prepare(self, file: StorageFile) -> Path:
         path = file.path
         if file.compressed:
             import zstandard
@@ -227,22 +224,22 @@ class Ros2BagContainer:
             shutil.copyfile(wal, copy.with_name(copy.name + "-wal"))
             self._journaled.add(copy)
             return copy
-        cut = _cut_short(path)
+        cut = cut_short(path)
         if cut is not None:
             self._warn(f"{file.path}: cut short, {cut}; it was not closed or not copied whole")
             if cut.size % cut.page_size:
                 whole = self._scratch_path(file, "whole")
-                _copy_prefix(path, whole, cut.size - cut.size % cut.page_size)
+                copy_prefix(path, whole, cut.size - cut.size % cut.page_size)
                 path = whole
         return path
 
-    def _connect(self, file: _File) -> sqlite3.Connection:
+    def _connect(self, file: StorageFile) -> sqlite3.Connection:
         if file.path.stat().st_size == 0:  # sqlite would take it for a new, empty database
-            raise _Damage(self._damage_line(file, "the file is empty (0 bytes)"))
+            raise Damage(self._damage_line(file, "the file is empty (0 bytes)"))
         path = self._readable(file)
-        return _connect(path, path in self._journaled)
+        return open_db(path, path in self._journaled)
 
-    def _scratch_path(self, file: _File, kind: str) -> Path:
+    def _scratch_path(self, file: StorageFile, kind: str) -> Path:
         if self._scratch is None:
             self._scratch = Path(tempfile.mkdtemp(prefix="imuchar-ros2-"))
             weakref.finalize(self, shutil.rmtree, self._scratch, True)
@@ -277,7 +274,7 @@ class Ros2BagContainer:
         for file in layout.files:
             try:
                 found = self._file_topics(file)
-            except (_Damage, ImucharError) as exc:
+            except (Damage, ImucharError) as exc:
                 failures.append(exc)
                 self._warn(str(exc))
                 continue
@@ -306,7 +303,7 @@ class Ros2BagContainer:
                 merged[name] = dataclasses.replace(merged[name], count=count)
         return tuple(merged.values())
 
-    def _file_topics(self, file: _File) -> tuple[TopicInfo, ...]:
+    def _file_topics(self, file: StorageFile) -> tuple[TopicInfo, ...]:
         if file.storage == "mcap":
             inner = self._mcap(file)
             try:
@@ -316,11 +313,11 @@ class Ros2BagContainer:
                     self._warn(line)
         try:
             with contextlib.closing(self._connect(file)) as con:
-                rows = _db_topics(con, file.path)
-                definitions = _db_definitions(con)
-                summary = _db_summary(con, [r.id for r in rows], not self._layout.has_metadata)
+                rows = db_topics(con, file.path)
+                definitions = db_definitions(con)
+                summary = db_summary(con, [r.id for r in rows], not self._layout.has_metadata)
         except sqlite3.Error as exc:
-            raise _Damage(self._damage_line(file, str(exc))) from exc
+            raise Damage(self._damage_line(file, str(exc))) from exc
         if not self._layout.has_metadata and any(summary[r.id][0] < 0 for r in rows):
             self._warn(self._damage_line(file, "counting the messages failed"))
         return tuple(
@@ -328,10 +325,10 @@ class Ros2BagContainer:
             for r in rows
         )
 
-    def _damage_line(self, file: _File, problem: str) -> str:
+    def _damage_line(self, file: StorageFile, problem: str) -> str:
         return f"{file.path}: {problem}"
 
-    def _mcap(self, file: _File) -> McapContainer:
+    def _mcap(self, file: StorageFile) -> McapContainer:
         if self._inner is not None:  # a part (see split): its part of the file
             return self._inner
         try:
@@ -414,7 +411,7 @@ class Ros2BagContainer:
                         batch = self._decompressed(batch, file)
                     read[batch.topic] += len(batch)
                     yield batch
-            except (_Damage, ImucharError) as exc:
+            except (Damage, ImucharError) as exc:
                 damaged.append(str(exc))
                 self._warn(str(exc))
             start += size
@@ -442,7 +439,7 @@ class Ros2BagContainer:
                     f"many were lost is unknown without {METADATA}"
                 )
 
-    def _mcap_batches(self, file: _File, wanted: set[str], start: int) -> Iterator[RawBatch]:
+    def _mcap_batches(self, file: StorageFile, wanted: set[str], start: int) -> Iterator[RawBatch]:
         inner = self._mcap(file)
         try:
             for batch in inner.batches(wanted):
@@ -451,7 +448,7 @@ class Ros2BagContainer:
             for line in inner.warnings:
                 self._warn(line)
 
-    def _decompressed(self, batch: RawBatch, file: _File) -> RawBatch:
+    def _decompressed(self, batch: RawBatch, file: StorageFile) -> RawBatch:
         data, kept = _decompress([batch.message(i) for i in range(len(batch))])
         if kept.size < len(batch):
             self._warn(
@@ -461,21 +458,21 @@ class Ros2BagContainer:
         sizes = np.fromiter(map(len, data), dtype=np.int64, count=len(data))
         buffer = np.frombuffer(b"".join(data), dtype=np.uint8)
         return RawBatch(
-            batch.topic, batch.log_time_ns[kept], buffer, _offsets(sizes), sizes, batch.position
+            batch.topic, batch.log_time_ns[kept], buffer, offsets_of(sizes), sizes, batch.position
         )
 
     def _sqlite_batches(
-        self, file: _File, wanted: set[str], start: int, size: int, log_times: bool = True
+        self, file: StorageFile, wanted: set[str], start: int, size: int, log_times: bool = True
     ) -> Iterator[RawBatch]:
         try:
             con = self._connect(file)
         except sqlite3.Error as exc:
-            raise _Damage(self._damage_line(file, str(exc))) from exc
+            raise Damage(self._damage_line(file, str(exc))) from exc
         with contextlib.closing(con):
             try:
-                names = {t.id: t.name for t in _db_topics(con, file.path) if t.name in wanted}
+                names = {t.id: t.name for t in db_topics(con, file.path) if t.name in wanted}
             except sqlite3.Error as exc:
-                raise _Damage(self._damage_line(file, str(exc))) from exc
+                raise Damage(self._damage_line(file, str(exc))) from exc
             if not names:
                 return
             try:  # every row (7 ms where counting the wanted ones scans them, 140 ms): the
@@ -487,12 +484,16 @@ class Ros2BagContainer:
             for page in self._pages(con, file, tuple(names), log_times):
                 rows += len(page)
                 done = min(rows * size // total, size) if total else 0
-                yield from _split(page, names, start + done)
+                yield from split_page(page, names, start + done)
 
     def _pages(
-        self, con: sqlite3.Connection, file: _File, ids: tuple[int, ...], log_times: bool = True
-    ) -> Iterator[_Page]:
-        """Pages of rows in id order; at damage, the rows before it, then :class:`_Damage`."""
+        self,
+        con: sqlite3.Connection,
+        file: StorageFile,
+        ids: tuple[int, ...],
+        log_times: bool = True,
+    ) -> Iterator[Page]:
+        """Pages of rows in id order; at damage, the rows before it, then :class:`Damage`."""
         single = len(ids) == 1
         stamps = "timestamp, " if log_times else ""  # a Python int a row: 30 % of the read
         columns = f"{stamps}data" if single else f"topic_id, {stamps}data"
@@ -502,22 +503,22 @@ class Ros2BagContainer:
         while True:
             try:
                 cursor = con.execute(query, (*ids, done))
-                while page := _fetch_page(cursor, self._page_rows, single, log_times):
+                while page := fetch_page(cursor, self._page_rows, single, log_times):
                     yield page
                     done += len(page)
                 return
             except sqlite3.Error as exc:
                 problem: sqlite3.Error | None = exc
             # fetchmany dropped the rows it had fetched: get them again one by one.
-            rows, problem = _rows_until_error(con, query, (*ids, done), self._page_rows)
+            rows, problem = rows_until_error(con, query, (*ids, done), self._page_rows)
             if rows:
-                page = _Page.of(rows, single, log_times)
+                page = Page.of(rows, single, log_times)
                 yield page
                 done += len(page)
             if problem is None and not rows:
                 return
             if problem is not None:
                 at = f"after {done} messages" if done else "before the first message"
-                raise _Damage(
+                raise Damage(
                     self._damage_line(file, f"{problem} {at}; the rest of the file is lost")
                 )

@@ -19,7 +19,7 @@ _MAX_METADATA_BYTES = 16 << 20
 
 
 @dataclass(frozen=True)
-class _File:
+class StorageFile:
     """One storage file of a bag."""
 
     path: Path
@@ -28,10 +28,10 @@ class _File:
 
 
 @dataclass(frozen=True)
-class _Layout:
+class BagLayout:
     """What ``metadata.yaml`` (or, without it, the folder) says about a bag."""
 
-    files: tuple[_File, ...]
+    files: tuple[StorageFile, ...]
     topics: tuple[TopicInfo, ...] = ()
     has_metadata: bool = False
     message_compressed: bool = False
@@ -42,13 +42,13 @@ def _natural(path: Path) -> list[Any]:
     return [int(p) if p.isdigit() else p for p in re.split(r"(\d+)", path.name)]
 
 
-def _file_of(path: Path, storage: Storage | None = None) -> _File | None:
+def file_of(path: Path, storage: Storage | None = None) -> StorageFile | None:
     """The storage file at ``path``, from its suffix (``.db3``, ``.mcap``, with ``.zstd``)."""
     name = path.name.lower()
     compressed = name.endswith(".zstd")
     inner = PurePath(name[: -len(".zstd")] if compressed else name).suffix
     kind = storage or _SUFFIX.get(inner)
-    return _File(path, kind, compressed) if kind is not None else None
+    return StorageFile(path, kind, compressed) if kind is not None else None
 
 
 def _load_yaml(path: Path) -> Any:
@@ -81,7 +81,7 @@ def _int(value: Any) -> int | None:
     return value if isinstance(value, int) and not isinstance(value, bool) else None
 
 
-def _parse_metadata(folder: Path) -> _Layout:
+def parse_metadata(folder: Path) -> BagLayout:
     """The bag's files and topics from ``folder/metadata.yaml``.
 
     Raises
@@ -112,7 +112,7 @@ def _parse_metadata(folder: Path) -> _Layout:
     if not isinstance(listed, list) or not all(isinstance(x, str) for x in listed):
         raise LogError(f"{meta}: relative_file_paths is not a list of file names")
     # Older rosbag2 versions give the paths relative to the bag's parent folder.
-    files = [_File(folder / PurePath(name).name, storage, mode == "file") for name in listed]
+    files = [StorageFile(folder / PurePath(name).name, storage, mode == "file") for name in listed]
     topics = []
     for entry in info.get("topics_with_message_count") or []:
         meta_topic = _get(entry, "topic_metadata")
@@ -124,16 +124,16 @@ def _parse_metadata(folder: Path) -> _Layout:
         topics.append(
             TopicInfo(name, normalise_type(msgtype), encoding, count if count is not None else -1)
         )
-    return _Layout(tuple(files), tuple(topics), True, mode == "message")
+    return BagLayout(tuple(files), tuple(topics), True, mode == "message")
 
 
-def _scan_folder(folder: Path) -> tuple[_File, ...]:
+def scan_folder(folder: Path) -> tuple[StorageFile, ...]:
     """The storage files of a folder, in natural name order."""
-    found = [f for p in folder.iterdir() if p.is_file() and (f := _file_of(p)) is not None]
+    found = [f for p in folder.iterdir() if p.is_file() and (f := file_of(p)) is not None]
     return tuple(sorted(found, key=lambda f: _natural(f.path)))
 
 
-def _not_a_bag(folder: Path) -> LogFormatError:
+def not_a_bag(folder: Path) -> LogFormatError:
     entries = sorted(folder.iterdir(), key=lambda p: p.name)
     bags = [p for p in entries if p.is_dir() and (p / METADATA).is_file()]
     if bags:

@@ -20,7 +20,7 @@ from imuchar.io.messages import RawBatch, normalise_type
 _I64 = npt.NDArray[np.int64]
 
 
-def _connect(path: Path, journaled: bool = False) -> sqlite3.Connection:
+def open_db(path: Path, journaled: bool = False) -> sqlite3.Connection:
     """A read-only connection; unless ``journaled``, one that ignores locks and journals."""
     mode = "?mode=ro" if journaled else "?mode=ro&immutable=1"
     con = sqlite3.connect(path.resolve().as_uri() + mode, uri=True)
@@ -32,7 +32,7 @@ def _connect(path: Path, journaled: bool = False) -> sqlite3.Connection:
 
 
 @dataclass(frozen=True)
-class _Cut:
+class Cut:
     """An SQLite file shorter than its header says."""
 
     size: int
@@ -43,7 +43,7 @@ class _Cut:
         return f"{self.size / 1e6:.3g} MB of the {self.expected / 1e6:.3g} MB its header gives"
 
 
-def _cut_short(path: Path) -> _Cut | None:
+def cut_short(path: Path) -> Cut | None:
     """How an SQLite file is cut short, or None if it is whole (or not SQLite)."""
     try:
         with path.open("rb") as file:
@@ -58,10 +58,10 @@ def _cut_short(path: Path) -> _Cut | None:
     expected = int.from_bytes(head[28:32], "big") * page
     if head[24:28] != head[92:96] or expected <= size:  # the header's size is not valid
         return None
-    return _Cut(size, expected, page)
+    return Cut(size, expected, page)
 
 
-def _copy_prefix(source: Path, target: Path, length: int) -> None:
+def copy_prefix(source: Path, target: Path, length: int) -> None:
     with source.open("rb") as src, target.open("wb") as dst:
         while length > 0 and (block := src.read(min(length, 8 << 20))):
             dst.write(block)
@@ -69,14 +69,14 @@ def _copy_prefix(source: Path, target: Path, length: int) -> None:
 
 
 @dataclass(frozen=True)
-class _DbTopic:
+class DbTopic:
     id: int
     name: str
     msgtype: str
     encoding: str
 
 
-def _db_topics(con: sqlite3.Connection, path: Path) -> tuple[_DbTopic, ...]:
+def db_topics(con: sqlite3.Connection, path: Path) -> tuple[DbTopic, ...]:
     """The rows of the ``topics`` table.  Raises LogFormatError if it is not a rosbag2 db."""
     tables = {row[0] for row in con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
     if not {"messages", "topics"} <= tables:
@@ -86,10 +86,10 @@ def _db_topics(con: sqlite3.Connection, path: Path) -> tuple[_DbTopic, ...]:
             "give a rosbag2 .db3"
         )
     rows = con.execute("SELECT id, name, type, serialization_format FROM topics ORDER BY id")
-    return tuple(_DbTopic(int(i), str(n), normalise_type(str(t)), str(e)) for i, n, t, e in rows)
+    return tuple(DbTopic(int(i), str(n), normalise_type(str(t)), str(e)) for i, n, t, e in rows)
 
 
-def _db_definitions(con: sqlite3.Connection) -> dict[str, str]:
+def db_definitions(con: sqlite3.Connection) -> dict[str, str]:
     """Message definitions by type, from the ``message_definitions`` table (rosbag2 >= Iron)."""
     try:
         rows = con.execute("SELECT topic_type, encoded_message_definition FROM message_definitions")
@@ -98,7 +98,7 @@ def _db_definitions(con: sqlite3.Connection) -> dict[str, str]:
         return {}
 
 
-def _db_summary(
+def db_summary(
     con: sqlite3.Connection, ids: Sequence[int], need_counts: bool
 ) -> dict[int, tuple[int, int | None, int | None]]:
     """Count (-1 unless ``need_counts``), first and last log time of each topic id.
@@ -139,15 +139,15 @@ def _db_summary(
     return summary
 
 
-def _offsets(sizes: _I64) -> _I64:
+def offsets_of(sizes: _I64) -> _I64:
     offsets = np.zeros_like(sizes)
     np.cumsum(sizes[:-1], out=offsets[1:])
     return offsets
 
 
-def _fetch_page(
+def fetch_page(
     cursor: sqlite3.Cursor, rows: int, single: bool, log_times: bool = True
-) -> _Page | None:
+) -> Page | None:
     """The next page of rows as arrays, None at the end.
 
     The cyclic garbage collector is paused meanwhile: the ~10^5 row tuples of a page live until
@@ -157,13 +157,13 @@ def _fetch_page(
     gc.disable()
     try:
         fetched = cursor.fetchmany(rows)
-        return _Page.of(fetched, single, log_times) if fetched else None
+        return Page.of(fetched, single, log_times) if fetched else None
     finally:
         if enabled:
             gc.enable()
 
 
-def _rows_until_error(
+def rows_until_error(
     con: sqlite3.Connection, query: str, args: tuple[int, ...], limit: int
 ) -> tuple[list[Any], sqlite3.Error | None]:
     """Up to ``limit`` rows of ``query``, one at a time, and the error that stopped them."""
@@ -178,7 +178,7 @@ def _rows_until_error(
 
 
 @dataclass(frozen=True)
-class _Page:
+class Page:
     """Rows ``([topic_id,] timestamp, data)`` of one query page as arrays."""
 
     topic_ids: _I64 | None  # None when the page holds one topic
@@ -191,7 +191,7 @@ class _Page:
         return int(self.sizes.size)
 
     @classmethod
-    def of(cls, rows: list[Any], single: bool, log_times: bool = True) -> _Page:
+    def of(cls, rows: list[Any], single: bool, log_times: bool = True) -> Page:
         """Rows ``([topic_id,] [timestamp,] data)``; without ``log_times`` they are zero."""
         n = len(rows)
         data = list(map(itemgetter(-1), rows))
@@ -202,10 +202,10 @@ class _Page:
         topic_ids = None if single else np.fromiter(map(itemgetter(0), rows), np.int64, count=n)
         sizes = np.fromiter(map(len, data), dtype=np.int64, count=n)
         buffer = np.frombuffer(b"".join(data), dtype=np.uint8)
-        return cls(topic_ids, log, buffer, _offsets(sizes), sizes)
+        return cls(topic_ids, log, buffer, offsets_of(sizes), sizes)
 
 
-def _split(page: _Page, names: dict[int, str], position: int) -> Iterator[RawBatch]:
+def split_page(page: Page, names: dict[int, str], position: int) -> Iterator[RawBatch]:
     """One RawBatch per topic of a page, sharing the page's buffer."""
     if page.topic_ids is None:
         (name,) = names.values()
