@@ -28,7 +28,7 @@ from imuchar.io.files import require_file
 from imuchar.io.scales import sensor_unit_scale
 from imuchar.io.timing import (
     TimeAnalysis,
-    _analyse_own_time,
+    analyse_own_time,
     analyse_time,
     analyse_time_ns,
     timing_warnings,
@@ -140,7 +140,7 @@ def _analyse_column(raw: npt.NDArray[Any], unit: str | None, label: str) -> Time
     # when it is float64 seconds already, else a new array.
     plain = raw.dtype == np.float64 and divisor == 1.0
     seconds = raw if plain else np.divide(raw, divisor, dtype=np.float64)
-    return _analyse_own_time(seconds, label=label, hint=hint)
+    return analyse_own_time(seconds, label=label, hint=hint)
 
 
 def _block_of(

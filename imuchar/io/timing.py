@@ -154,7 +154,7 @@ def analyse_time(
     return _analyse(t, False, gap_factor, label, hint)
 
 
-def _analyse_own_time(time_s: npt.NDArray[np.float64], *, label: str, hint: str) -> TimeAnalysis:
+def analyse_own_time(time_s: npt.NDArray[np.float64], *, label: str, hint: str) -> TimeAnalysis:
     """:func:`analyse_time` of float64 stamps the caller gives away: when nothing is sorted
     or dropped, ``time_s`` is the result's :attr:`TimeAnalysis.time_s` (no copy)."""
     return _analyse(time_s, False, GAP_FACTOR, label, hint, own=True)
@@ -237,8 +237,57 @@ def _mean_within(periods: npt.NDArray[Any], centre: float, tolerance: float) -> 
 def _analyse(
     t: npt.NDArray[Any], in_ns: bool, gap_factor: float, label: str, hint: str, own: bool = False
 ) -> TimeAnalysis:
-    """The core of both analyses: ``t`` is float64 s, or int64 ns if ``in_ns``; ``own``: the
-    float stamps may become ``time_s`` themselves."""
+    """The core of both analyses.
+
+    ``t`` is float64 s, or int64 ns if ``in_ns``, in recorded order; ``own``: the float stamps
+    may become ``time_s`` themselves (no copy when nothing is sorted or dropped).  The result's
+    ``time_s`` is float64 s; :class:`Timing` holds s and Hz whatever the unit of ``t``.
+    """
+    _check_stamps(t, in_ns, gap_factor, label, hint)
+    steps = np.diff(t)
+    t, notes = _rebase_resets(t, steps, gap_factor, 1e-9 if in_ns else 1.0)
+    kept = _order(t, np.diff(t) if notes else steps)
+    del steps
+    if kept.stamps.size < 2:
+        unit = " ns" if in_ns else ""
+        raise LogError(
+            f"time never advances in {label}: all {t.size} stamps equal {t[0].item()!r}{unit}; "
+            f"{hint}"
+        )
+    periods, unit_s = kept.periods, 1e-9 if in_ns else 1.0
+    period = _nominal_period(periods)
+    if in_ns:
+        time_s = ns_to_s(kept.stamps)
+    else:
+        time_s = kept.stamps if own and kept.stamps is t else np.array(kept.stamps, np.float64)
+    period_s = period * unit_s
+    notes += _regularity_notes(periods, period, gap_factor, time_s, unit_s, kept.stamps.size)
+    timing = Timing(
+        rate_hz=1.0 / period_s,
+        period_s=period_s,
+        n_samples=int(kept.stamps.size),
+        duration_s=float(kept.stamps[-1] - kept.stamps[0]) * unit_s,
+        n_duplicates=kept.n_duplicates,
+        n_out_of_order=kept.n_out_of_order,
+        gaps=_gaps(periods, period, gap_factor, time_s, unit_s),
+        rate_from="timestamps",
+    )
+    return TimeAnalysis(kept_index=kept.index, time_s=time_s, timing=timing, notes=tuple(notes))
+
+
+def _check_stamps(
+    t: npt.NDArray[Any], in_ns: bool, gap_factor: float, label: str, hint: str
+) -> None:
+    """Refuse stamps that cannot be analysed: not one-dimensional, NaN or infinite, fewer
+    than two; and a ``gap_factor`` (in nominal periods) that is not above 1.
+
+    Raises
+    ------
+    InputError
+        For the shape and ``gap_factor``.
+    LogError
+        For NaN or infinite stamps and fewer than two of them.
+    """
     if not gap_factor > 1.0:
         raise InputError(f"gap_factor must be above 1 nominal period, got {gap_factor!r}")
     if t.ndim != 1:
@@ -251,15 +300,31 @@ def _analyse(
                 f"{label}: {bad.size} time stamps are NaN or infinite (first at index "
                 f"{bad[0]}, {float(t[bad[0]])!r}); {hint}"
             )
-    unit = " ns" if in_ns else ""
     if t.size < 2:
+        unit = " ns" if in_ns else ""
         got = "no time stamp" if t.size == 0 else f"a single time stamp ({t[0].item()!r}{unit})"
         raise LogError(f"time never advances in {label}: {got}; {hint}")
 
-    steps = np.diff(t)
-    t, notes = _rebase_resets(t, steps, gap_factor, 1e-9 if in_ns else 1.0)
-    if notes:
-        steps = np.diff(t)
+
+@dataclass(frozen=True)
+class _Kept:
+    """The stamps in time order without repeats, and how they were got from the recorded ones.
+
+    ``index`` is :attr:`TimeAnalysis.kept_index` (None: every stamp, in its order);
+    ``stamps`` the kept stamps and ``periods`` the steps between them, in the unit of the
+    recorded stamps (s, or ns), all positive.
+    """
+
+    index: npt.NDArray[np.intp] | None
+    stamps: npt.NDArray[Any]
+    periods: npt.NDArray[Any]
+    n_out_of_order: int
+    n_duplicates: int
+
+
+def _order(t: npt.NDArray[Any], steps: npt.NDArray[Any]) -> _Kept:
+    """Stably sort the stamps ``t`` (s or ns; ``steps`` is ``np.diff(t)``) if they go back in
+    time, and drop each stamp equal to the one before it (keeping the first sample of each)."""
     n_out_of_order = int(np.count_nonzero(steps < 0))
     order: npt.NDArray[np.intp] | None = None  # None: the identity, never built
     if n_out_of_order:
@@ -270,36 +335,37 @@ def _analyse(
         ordered = t
     repeated = steps == 0
     n_duplicates = int(np.count_nonzero(repeated))
-    keep = order
-    if n_duplicates:
-        first = np.concatenate(([True], ~repeated))
-        keep = np.flatnonzero(first) if order is None else order[first]
-        kept = ordered[first]
-        periods = steps[~repeated]
-    else:
-        kept, periods = ordered, steps
-    del repeated
-    if kept.size < 2:
-        raise LogError(
-            f"time never advances in {label}: all {t.size} stamps equal {t[0].item()!r}{unit}; "
-            f"{hint}"
-        )
+    if not n_duplicates:
+        return _Kept(order, ordered, steps, n_out_of_order, 0)
+    first = np.concatenate(([True], ~repeated))
+    keep = np.flatnonzero(first) if order is None else order[first]
+    return _Kept(keep, ordered[first], steps[~repeated], n_out_of_order, n_duplicates)
 
-    # The median of a strided sample of at most about 2^20 periods: the nominal period is
-    # then refined by the mean of all the periods within 5 % of it, so the exact median is not
-    # needed, and at 10^7 stamps the full one (a partition of a copy) cost 0.3 s.
+
+def _nominal_period(periods: npt.NDArray[Any]) -> float:
+    """The nominal period, in the unit of ``periods`` (positive steps between stamps).
+
+    The median of a strided sample of at most about 2^20 periods, refined by the mean of all
+    the periods within 5 % of it: stamps quantised to a clock tick (or epoch seconds in
+    float64, 0.24 us apart) alternate between two periods, and the median alone picks one of
+    them; so the exact median is not needed (at 10^7 stamps the full one, a partition of a
+    copy, cost 0.3 s).
+    """
     median = arrays.median(periods[:: max(1, periods.size >> 20)])
-    # The nominal period is the median, refined by the mean of the periods within 5 % of it:
-    # stamps quantised to a clock tick (or epoch seconds in float64, 0.24 us apart) alternate
-    # between two periods, and the median alone picks one of them.
-    period = _mean_within(periods, median, 0.05 * median)
-    unit_s = 1e-9 if in_ns else 1.0
-    if in_ns:
-        time_s = ns_to_s(kept)
-    else:
-        time_s = kept if own and kept is t else np.array(kept, dtype=np.float64)
+    return _mean_within(periods, median, 0.05 * median)
+
+
+def _gaps(
+    periods: npt.NDArray[Any],
+    period: float,
+    gap_factor: float,
+    time_s: npt.NDArray[np.float64],
+    unit_s: float,
+) -> tuple[Gap, ...]:
+    """The periods longer than ``gap_factor`` nominal ``period`` s (``periods`` and ``period``
+    in s per ``unit_s``; ``time_s``, the kept stamps, in s) as :class:`Gap` records."""
     long = np.flatnonzero(periods > gap_factor * period)
-    gaps = tuple(
+    return tuple(
         Gap(
             index=int(i) + 1,
             start_s=float(time_s[i]),
@@ -308,19 +374,6 @@ def _analyse(
         )
         for i in long
     )
-    period_s = period * unit_s
-    notes += _regularity_notes(periods, period, gap_factor, time_s, unit_s, kept.size)
-    timing = Timing(
-        rate_hz=1.0 / period_s,
-        period_s=period_s,
-        n_samples=int(kept.size),
-        duration_s=float(kept[-1] - kept[0]) * unit_s,
-        n_duplicates=n_duplicates,
-        n_out_of_order=n_out_of_order,
-        gaps=gaps,
-        rate_from="timestamps",
-    )
-    return TimeAnalysis(kept_index=keep, time_s=time_s, timing=timing, notes=tuple(notes))
 
 
 def _rebase_resets(
