@@ -19,15 +19,16 @@ from imuchar.checks import (
     channel_clipping,
     find_spikes,
     remove_spikes,
-    spike_warning,
     unit_warnings,
 )
 from imuchar.departures import Departures, find_departures
 from imuchar.errors import InputError
+from imuchar.findings import channel_warnings
 from imuchar.fit import FITTABLE, METHODS, Method, NoiseFit, fit_noise
 from imuchar.fit.tones import Tone
 from imuchar.motion import Stillness, find_motion, still_pieces, window
-from imuchar.records import SENSORS, ImuLog, Sensor, SensorSeries
+from imuchar.notices import Notice
+from imuchar.records import ImuLog, Sensor, SensorSeries
 
 #: What to do with gaps in the time stamps: pool the contiguous segments, use the longest
 #: segment alone, or join the samples as if there were no gap.
@@ -63,7 +64,7 @@ class ChannelAnalysis:
         Single-sample spikes found (:func:`imuchar.checks.find_spikes`).
     spikes_removed : bool
         Whether they were replaced by the mean of their neighbours before the analysis.
-    clipping : str or None
+    clipping : Notice or None
         The warning if the channel sits at its extreme in a run of samples
         (:func:`imuchar.checks.channel_clipping`).
     departures : Departures or None
@@ -79,7 +80,7 @@ class ChannelAnalysis:
     fit: NoiseFit
     spikes: Spikes | None = None
     spikes_removed: bool = False
-    clipping: str | None = None
+    clipping: Notice | None = None
     departures: Departures | None = None
 
 
@@ -93,8 +94,9 @@ class LogAnalysis:
     channels : tuple of ChannelAnalysis
     estimator : Estimator
     method : {"lsq", "slopes"}
-    warnings : tuple of str
-        The reader's warnings and the analysis's own (terms not resolved, dropped taus).
+    warnings : tuple of Notice
+        The reader's warnings and the analysis's own (:mod:`imuchar.findings` lists their
+        codes).
     gaps : {"segments", "longest", "join"}
         How gaps in the time stamps were handled (:data:`GapPolicy`).
     stillness : Stillness or None
@@ -105,7 +107,7 @@ class LogAnalysis:
     channels: tuple[ChannelAnalysis, ...]
     estimator: Estimator
     method: Method
-    warnings: tuple[str, ...]
+    warnings: tuple[Notice, ...]
     gaps: GapPolicy = "segments"
     stillness: Stillness | None = None
 
@@ -385,7 +387,7 @@ def analyse_log(
         )
     )
     channels = [_psd_bound(ch) for ch in channels]
-    warnings += _channel_warnings(log, channels, gaps, stillness, chosen)
+    warnings += channel_warnings(log, channels, gaps, stillness, chosen)
     return LogAnalysis(log, tuple(channels), estimator, method, tuple(warnings), gaps, stillness)
 
 
@@ -405,69 +407,6 @@ def _still_plan(
         if chosen is not None and chosen.moved:
             pieces[series.sensor] = still_pieces(series, chosen) or None
     return chosen, pieces
-
-
-def _channel_warnings(
-    log: ImuLog,
-    channels: list[ChannelAnalysis],
-    gaps: GapPolicy,
-    stillness: Stillness | None,
-    chosen: Stillness | None,
-) -> list[str]:
-    """What the channels' analyses found, as the analysis's warnings, in their order."""
-    warnings: list[str] = [ch.clipping for ch in channels if ch.clipping]
-    for ch in channels:
-        rate = ch.curve.rate_hz
-        line = None if ch.spikes is None else spike_warning(ch.spikes, rate, ch.spikes_removed)
-        if line:
-            warnings.append(line)
-    for ch in channels:
-        if not np.any(ch.curve.deviation > 0):
-            warnings.append(
-                f"{ch.name} is constant ({ch.mean:.6g} {ch.unit} throughout): a stuck or "
-                "disconnected sensor? its terms are not resolved"
-            )
-    gapped = [s for s in log.sensors if s.timing.gaps]
-    for s in gapped:
-        n = len(s.timing.gaps)
-        if gaps == "segments":
-            warnings.append(
-                f"{s.sensor}: the curves pool the {n + 1} contiguous segments between the "
-                f"{_plural(n, 'gap')} (each tau from the segments long enough for it); "
-                "--gaps longest uses the longest segment alone"
-            )
-        elif gaps == "longest":
-            used = next(c.curve.n_samples for c in channels if c.sensor == s.sensor)
-            warnings.append(
-                f"{s.sensor}: the curves use the longest of the {n + 1} contiguous segments "
-                f"alone ({used} of {s.timing.n_samples} samples)"
-                + (" within the longest still stretch" if chosen is not stillness else "")
-            )
-        else:
-            warnings.append(
-                f"{s.sensor}: the curves join the samples across the {_plural(n, 'gap')} as "
-                "if contiguous, which biases the terms when the gaps are long; --gaps "
-                "segments pools the contiguous segments instead"
-            )
-    dropped = channels[0].curve.dropped_tau_s if channels else np.empty(0)
-    if dropped.size:
-        shown = ", ".join(f"{t:g}" for t in dropped[:8])
-        warnings.append(f"taus {shown} s do not fit the record and were dropped")
-    if stillness is not None and stillness.moved:
-        warnings.append(motion_warning(stillness, gaps, chosen))
-    warnings += fit_warnings(channels)
-    warnings += departure_warnings(channels)
-    for sensor in SENSORS:
-        chans = [c for c in channels if c.sensor == sensor]
-        for term in ("N", "B", "K"):
-            missing = [c.name for c in chans if not c.fit[term].resolved]
-            if missing:
-                first = next(c for c in chans if c.name == missing[0])
-                if first.fit[term].unusable and not np.any(first.fit.curve.deviation > 0):
-                    continue  # a constant channel: said above
-                reason = first.fit[term].reason
-                warnings.append(f"{term} not resolved on {', '.join(missing)}: {reason}")
-    return warnings
 
 
 def _cut_at_gaps(
@@ -494,44 +433,6 @@ def _cut_at_gaps(
     return out or list(stretches)
 
 
-def _clock(seconds: float) -> str:
-    minutes, sec = divmod(round(seconds), 60)
-    hours, minutes = divmod(minutes, 60)
-    return f"{hours}:{minutes:02d}:{sec:02d}" if hours else f"{minutes}:{sec:02d}"
-
-
-def motion_warning(stillness: Stillness, gaps: GapPolicy, chosen: Stillness | None = None) -> str:
-    """The moves found, and what the analysis does about them (``chosen``: the stretches
-    analysed, if not all the still ones)."""
-    shown = []
-    for move in stillness.moves[:4]:
-        text = f"{_clock(move.start_s)}-{_clock(move.end_s)}"
-        extra = []
-        if move.peak_rate is not None:
-            extra.append(f"rate {math.degrees(move.peak_rate):.3g} deg/s")
-        if move.tilt_deg is not None and move.tilt_deg >= 1.0:
-            extra.append(f"gravity turned {move.tilt_deg:.0f} deg")
-        shown.append(text + (f" ({', '.join(extra)})" if extra else ""))
-    more = "" if len(stillness.moves) <= 4 else f" and {len(stillness.moves) - 4} more"
-    n = len(stillness.still_s)
-    if gaps == "longest":
-        a, b = max((chosen or stillness).still_s, key=lambda p: p[1] - p[0])
-        what = (
-            f"the curves use the longest stretch without a move or a gap alone "
-            f"({_clock(a)}-{_clock(b)})"
-        )
-    else:
-        what = (
-            f"the curves pool the {n} still stretches between them "
-            f"({stillness.still_duration_s / 60:.1f} of {stillness.duration_s / 60:.1f} min)"
-        )
-    return (
-        f"the IMU was not still: {_plural(len(stillness.moves), 'move')} at "
-        f"{'; '.join(shown)}{more} (or a jump of the bias); {what}; --window START:END "
-        "analyses one stretch, --motion ignore the whole record"
-    )
-
-
 def _psd_bound(ch: ChannelAnalysis) -> ChannelAnalysis:
     """An N bound that the channel's own spectrum contradicts is no bound: it is dropped and
     the reason names the plateau's N (a low-passed log's curve can lie below its white
@@ -550,101 +451,3 @@ def _psd_bound(ch: ChannelAnalysis) -> ChannelAnalysis:
     term = replace(n, reason=reason, upper_bound=None)
     fit = replace(ch.fit, terms={**ch.fit.terms, "N": term})
     return replace(ch, fit=fit)
-
-
-#: The Allan and spectral N are said to disagree beyond this many combined sigmas and this
-#: fraction.
-N_DISAGREE_SIGMAS = 3.0
-N_DISAGREE_FRACTION = 0.05
-
-
-def departure_warnings(channels: list[ChannelAnalysis]) -> list[str]:
-    """Tones, a coarse output step, a warm-up, and an Allan N the spectrum disagrees with."""
-    out: list[str] = []
-    for ch in channels:
-        dep = ch.departures
-        if dep is None:
-            continue
-        if ch.fit.tones:
-            # the amplitudes measured in the spectrum (the fit's own, its nuisance terms,
-            # are in the JSON's departures.tones_fitted)
-            modelled = {t.frequency_hz for t in ch.fit.tones}
-            lines = ", ".join(f"{t.frequency_hz:.3g} Hz ({t.amplitude:.2g} {ch.unit})"
-                              for t in dep.tones if t.frequency_hz in modelled)  # fmt: skip
-            out.append(
-                f"{ch.name}: spectral lines at {lines} (vibration or electrical tones): their "
-                "Allan bumps are modelled in the fit"
-            )
-        if dep.lsb is not None:
-            scatter = ch.curve.deviation[0] if ch.curve.tau_s.size else 0.0
-            if dep.lsb > scatter:
-                out.append(
-                    f"{ch.name}: the samples sit on a step of {dep.lsb:.3g} {ch.unit}, larger "
-                    f"than their scatter ({scatter:.3g}): the rounding adds about step^2/12 to "
-                    "each sample's variance, so the Allan N and the spectrum's include it"
-                )
-        if dep.warmup is not None:
-            w = dep.warmup
-            out.append(
-                f"{ch.name}: the bias settles by {abs(w.amplitude):.3g} {ch.unit} with a time "
-                f"constant of {w.tau_s / 60:.2g} min (a warm-up); the first "
-                f"{w.settled_s / 60:.2g} min distort the long taus; --window "
-                f"{math.ceil(w.settled_s)}: analyses from there"
-            )
-        n = ch.fit["N"]
-        if n.value is not None and dep.psd_n is not None:
-            sigma = math.hypot(n.sigma or 0.0, dep.psd_n_sigma or 0.0)
-            gap = abs(n.value - dep.psd_n)
-            if gap > N_DISAGREE_SIGMAS * sigma and gap > N_DISAGREE_FRACTION * dep.psd_n:
-                out.append(
-                    f"{ch.name}: N from the Allan curve ({n.value:.4g}) and from the spectrum's "
-                    f"plateau ({dep.psd_n:.4g}, {dep.plateau_hz[0]:.3g}-"  # type: ignore[index]
-                    f"{dep.plateau_hz[1]:.3g} Hz) differ by "  # type: ignore[index]
-                    f"{100 * (n.value / dep.psd_n - 1):+.0f} %: {_likely_cause(ch)}"
-                )
-    return out
-
-
-def _likely_cause(ch: ChannelAnalysis) -> str:
-    dep = ch.departures
-    assert dep is not None
-    if dep.tones and not ch.fit.tones:
-        return "spectral lines in the plateau's band"
-    if dep.band_limit_hz is not None:
-        return (
-            f"the band limit at {dep.band_limit_hz:.3g} Hz (the plateau may include its "
-            "roll-off, or the fit range its edge)"
-        )
-    if ch.fit.misfit:
-        return "the five-term model misses the curve (see the misfit warning)"
-    if ch.fit["B"].resolved or ch.fit["K"].resolved:
-        return "flicker or random walk raising the plateau's low end; the Allan fit models it"
-    return "a spectrum that is not flat where white noise should dominate"
-
-
-def fit_warnings(channels: list[ChannelAnalysis]) -> list[str]:
-    """What the fit range and the goodness of fit say about each channel, grouped."""
-    out: list[str] = []
-    bands: dict[float, list[str]] = {}
-    for ch in channels:
-        r = ch.fit.fit_range
-        if r is not None and r.band_limit_tau_s is not None:
-            bands.setdefault(r.band_limit_tau_s, []).append(ch.name)
-    for tau, names in bands.items():
-        out.append(
-            f"{', '.join(names)}: the curve lies below the white-noise line at taus under "
-            f"{tau:.3g} s (a band limit: the sensor's internal filter), so the terms are "
-            f"fitted from {tau:.3g} s; --fit-taus MIN:MAX sets the range"
-        )
-    for ch in channels:
-        g = ch.fit.goodness
-        if g is not None and g.misfit:
-            out.append(
-                f"{ch.name}: {g.describe()}; its sigmas are inflated {g.sigma_inflation:.2g}x "
-                "and the terms are approximate (see the plot's residuals)"
-            )
-    return out
-
-
-def _plural(n: int, word: str) -> str:
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"

@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.arrays import median
+from imuchar.notices import Notice, Option, notice
 from imuchar.records import ImuLog, SensorSeries
 from imuchar.units import DEG, STANDARD_GRAVITY
 
@@ -164,7 +165,7 @@ def remove_spikes(y: FloatArray, index: npt.NDArray[np.int64]) -> FloatArray:
     return out
 
 
-def clipping(series: SensorSeries) -> list[str]:
+def clipping(series: SensorSeries) -> list[Notice]:
     """A warning per axis that sits at its extreme in a run of samples (a saturated sensor).
 
     See :func:`channel_clipping`, which this calls on each axis.
@@ -178,7 +179,7 @@ def clipping(series: SensorSeries) -> list[str]:
 
 def channel_clipping(
     name: str, y: FloatArray, unit: str, extremes: tuple[float, float] | None = None
-) -> str | None:
+) -> Notice | None:
     """The warning for one channel that sits at its extreme in a run of samples, or None.
 
     An extreme held by 3 or more samples is clipping when it lies beyond
@@ -206,7 +207,8 @@ def channel_clipping(
         return None
     centre = median(sub)
     top, bottom = extremes if extremes is not None else (float(y.max()), float(y.min()))
-    lines = []
+    lines: list[str] = []
+    at: list[float] = []
     for label, value in (("maximum", top), ("minimum", bottom)):
         count = int(np.count_nonzero(y == value))
         if count < 3:
@@ -218,6 +220,7 @@ def channel_clipping(
                 band = np.count_nonzero((y > value) & (y <= value + sigma))
             if count >= TAIL_PILE * max(1, int(band)):
                 lines.append(f"{count} samples at its {label} {value:.6g} {unit}")
+                at.append(value)
         elif count >= max(10, n // 1000):
             inside = y[y < value] if label == "maximum" else y[y > value]
             if inside.size == 0:
@@ -229,17 +232,20 @@ def channel_clipping(
                     f"{count} samples ({100.0 * count / n:.2g} %) at its {label} "
                     f"{value:.6g} {unit}, against {beside} at the nearest value inside it"
                 )
+                at.append(value)
     if not lines:
         return None
-    return (
-        f"{name}: {' and '.join(lines)}: the sensor saturated (clipped at its range)?  The "
-        "Allan terms are biased where it did; use a stiller record or a larger range"
-    )
+    return notice(
+        "channel.clipped",
+        "{channel}: {found}: the sensor saturated (clipped at its range)?  The Allan terms "
+        "are biased where it did; use a stiller record or a larger range",
+        channel=name, found=" and ".join(lines), extremes=tuple(at),
+    )  # fmt: skip
 
 
-def unit_warnings(log: ImuLog) -> list[str]:
+def unit_warnings(log: ImuLog) -> list[Notice]:
     """Warnings for samples whose size only makes sense in another unit."""
-    out: list[str] = []
+    out: list[Notice] = []
     if log.gyro is not None and log.gyro.data.shape[0]:
         out += _gyro_units(log.gyro)
     if log.accel is not None and log.accel.data.shape[0] and log.accel.data.shape[1] == 3:
@@ -252,24 +258,30 @@ def _rows(series: SensorSeries) -> FloatArray:
     return series.data[:: max(1, series.data.shape[0] // _SIGMA_POINTS)]
 
 
-def _gyro_units(series: SensorSeries) -> list[str]:
+def _gyro_units(series: SensorSeries) -> list[Notice]:
     rows = _rows(series)
     mean = rows.mean(axis=0)
     worst = int(np.argmax(np.abs(mean)))
     std = np.array([robust_sigma(rows[:, k]) for k in range(rows.shape[1])])
     if abs(mean[worst]) > GYRO_MEAN_LIMIT:
-        what = f"{series.channel_names[worst]} averages {mean[worst]:.4g} rad/s"
+        channel, what = series.channel_names[worst], f"averages {mean[worst]:.4g} rad/s"
     elif float(np.max(std)) > GYRO_STD_LIMIT:
         k = int(np.argmax(std))
-        what = f"{series.channel_names[k]} scatters by {std[k]:.4g} rad/s from sample to sample"
+        channel = series.channel_names[k]
+        what = f"scatters by {std[k]:.4g} rad/s from sample to sample"
     else:
         return []
     return [
-        f"{what} on what should be a still IMU, which reads well under {GYRO_MEAN_LIMIT} "
-        f"rad/s ({GYRO_MEAN_LIMIT / DEG:.0f} deg/s): is the log in deg/s? pass "
-        "--gyro-unit deg/s if so, or the log's unit (--gyro-unit mrad/s, rpm...), and "
-        "--gyro-scale X for raw counts"
-    ]
+        notice(
+            "units.gyro_implausible",
+            "{channel} {what} on what should be a still IMU, which reads well under {limit} "
+            "rad/s ({limit_deg:.0f} deg/s): is the log in deg/s? pass {deg} if so, or the "
+            "log's unit ({other}...), and {scale} for raw counts",
+            channel=channel, what=what, limit=GYRO_MEAN_LIMIT, limit_deg=GYRO_MEAN_LIMIT / DEG,
+            deg=Option("gyro_unit", "deg/s"), other=Option("gyro_unit", "mrad/s, rpm", True),
+            scale=Option("gyro_scale", "X", True),
+        )
+    ]  # fmt: skip
 
 
 def gravity_norm(series: SensorSeries) -> float:
@@ -286,28 +298,36 @@ def gravity_norm(series: SensorSeries) -> float:
     return median(np.linalg.norm(means, axis=1))
 
 
-def _accel_units(series: SensorSeries) -> list[str]:
+_NORM = "the accelerometer's still stretches have norm {norm:.4g} m/s^2, not gravity's 9.81: "
+
+
+def _accel_units(series: SensorSeries) -> list[Notice]:
     norm = gravity_norm(series)
     g = STANDARD_GRAVITY
     if abs(norm - g) <= GRAVITY_TOLERANCE * g:
         return []
-    start = f"the accelerometer's still stretches have norm {norm:.4g} m/s^2, not gravity's 9.81"
-    if abs(norm - 1.0) <= GRAVITY_TOLERANCE:
-        return [f"{start}: is the log in g? pass --accel-unit g if so"]
-    if abs(norm - 1000.0) <= 1000.0 * GRAVITY_TOLERANCE:
-        return [f"{start}: is the log in mg? pass --accel-unit mg if so"]
+    code = "units.accel_implausible"
+    for unit, size in (("g", 1.0), ("mg", 1000.0)):
+        if abs(norm - size) <= size * GRAVITY_TOLERANCE:
+            return [
+                notice(code, _NORM + "is the log in {unit}? pass {option} if so", norm=norm,
+                       unit=unit, option=Option("accel_unit", unit))
+            ]  # fmt: skip
     if norm < 0.1 * g:
         return [
-            f"{start}: gravity seems removed (linear acceleration); the noise terms are "
-            "unaffected, but the mean is not a bias"
-        ]
+            notice("units.gravity_removed", _NORM + "gravity seems removed (linear "
+                   "acceleration); the noise terms are unaffected, but the mean is not a bias",
+                   norm=norm)
+        ]  # fmt: skip
     return [
-        f"{start}: moving, miscalibrated, or in another unit? pass the log's unit "
-        "(--accel-unit g, mg, ft/s^2...), and --accel-scale X for raw counts"
-    ]
+        notice(code, _NORM + "moving, miscalibrated, or in another unit? pass the log's unit "
+               "({unit}...), and {scale} for raw counts", norm=norm,
+               unit=Option("accel_unit", "g, mg, ft/s^2", True),
+               scale=Option("accel_scale", "X", True))
+    ]  # fmt: skip
 
 
-def spike_warning(spikes: Spikes, rate_hz: float, removed: bool) -> str | None:
+def spike_warning(spikes: Spikes, rate_hz: float, removed: bool) -> Notice | None:
     """One line about a channel's spikes, or None if it has none."""
     n = spikes.index.size
     if n == 0:
@@ -316,12 +336,14 @@ def spike_warning(spikes: Spikes, rate_hz: float, removed: bool) -> str | None:
     more = f" and {n - 3} more" if n > 3 else ""
     size = float(spikes.size.max())
     done = (
-        "replaced each by the mean of its neighbours (--outliers remove)"
+        "replaced each by the mean of its neighbours ({option})"
         if removed
-        else "they inflate the short-tau deviation; --outliers remove replaces them"
+        else "they inflate the short-tau deviation; {option} replaces them"
     )
-    noun = "spike" if n == 1 else "spikes"
-    return (
-        f"{spikes.channel}: {n} single-sample {noun} (up to {size:.0f} sigma) at {where}"
-        f"{more} after the first sample; {done}"
-    )
+    return notice(
+        "channel.spikes",
+        "{channel}: {n} single-sample {noun} (up to {size:.0f} sigma) at {where}{more} after "
+        "the first sample; " + done,
+        channel=spikes.channel, n=n, noun="spike" if n == 1 else "spikes", size=size,
+        where=where, more=more, option=Option("outliers", "remove"), removed=removed,
+    )  # fmt: skip

@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.analysis import LogAnalysis
+from imuchar.notices import Message, Notice
 from imuchar.records import Sensor
 
 SCHEMA = "imuchar.allan-compare/1"
@@ -46,8 +47,8 @@ class LogSummary:
         A short unique name for tables and legends (the file name, made unique).
     rate_hz, duration_s : float
     channels : tuple of ChannelSummary
-    warnings : tuple of str
-    error : str or None
+    warnings : tuple of Notice
+    error : Message or str or None
         The one-line error of a log that could not be analysed.
     outputs : tuple of str
         The files written for this log.
@@ -58,8 +59,8 @@ class LogSummary:
     rate_hz: float = math.nan
     duration_s: float = math.nan
     channels: tuple[ChannelSummary, ...] = ()
-    warnings: tuple[str, ...] = ()
-    error: str | None = None
+    warnings: tuple[Notice, ...] = ()
+    error: Message | str | None = None
     outputs: tuple[str, ...] = ()
 
     def channel(self, name: str) -> ChannelSummary | None:

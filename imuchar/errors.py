@@ -54,18 +54,23 @@ class OptionError(InputError):
     """
 
     def __init__(
-        self, option: str, value: object, problem: str, choices: Sequence[str] = ()
+        self,
+        option: str,
+        value: object,
+        problem: str,
+        choices: Sequence[str] = (),
+        message: Message | None = None,
     ) -> None:
         self.option, self.value, self.problem = option, value, problem
         self.choices = tuple(choices)
         listed = f" (one of {', '.join(self.choices)})" if self.choices else ""
         super().__init__(
-            say("{option}: {problem}{listed}", option=Option(option, value), problem=problem,
-                listed=listed)
+            message or say("{option}: {problem}{listed}", option=Option(option, value),
+                           problem=problem, listed=listed)
         )  # fmt: skip
 
     def __reduce__(self) -> tuple[object, ...]:
-        return (type(self), (self.option, self.value, self.problem, self.choices))
+        return (type(self), (self.option, self.value, self.problem, self.choices, self.message))
 
 
 class LogError(ImucharError, ValueError):

@@ -68,9 +68,12 @@ class Message:
         """The sentence, with each option spelled by ``names``."""
         shown = {
             key: names(value) if isinstance(value, Option) else value
-            for key, value in self.fields.items()
+            for key, value in self._fields().items()
         }
         return self.template.format_map(shown)
+
+    def _fields(self) -> Mapping[str, object]:
+        return self.fields
 
     def __str__(self) -> str:
         return self.render()
@@ -91,6 +94,9 @@ class Notice(Message):
 
     code: str = ""
     channel: str | None = None
+
+    def _fields(self) -> Mapping[str, object]:
+        return {"channel": self.channel, **self.fields}
 
     def __reduce__(self) -> tuple[object, ...]:
         return (type(self), (self.template, dict(self.fields), self.code, self.channel))

@@ -13,6 +13,8 @@ from typing import Literal
 import numpy as np
 import numpy.typing as npt
 
+from imuchar.notices import Notice
+
 Sensor = Literal["gyro", "accel"]
 SENSORS: tuple[Sensor, ...] = ("gyro", "accel")
 
@@ -151,14 +153,14 @@ class ImuLog:
     source : LogSource
     gyro, accel : SensorSeries or None
         At least one of them is present.
-    warnings : tuple of str
+    warnings : tuple of Notice
         One line each, for the user (gaps, sorted stamps, dropped duplicates...).
     """
 
     source: LogSource
     gyro: SensorSeries | None = None
     accel: SensorSeries | None = None
-    warnings: tuple[str, ...] = field(default=())
+    warnings: tuple[Notice, ...] = field(default=())
 
     @property
     def sensors(self) -> tuple[SensorSeries, ...]:

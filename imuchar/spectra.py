@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from imuchar.analysis import LogAnalysis, analyse_log
+from imuchar.notices import Notice, notice
 from imuchar.psd import FLATNESS, NoiseSpectrum, noise_spectrum
 from imuchar.records import ImuLog
 
@@ -23,13 +24,13 @@ class LogSpectra:
         One per sensor, gyro first.
     analysis : LogAnalysis or None
         The Allan curves and terms (``None`` if not asked for).
-    warnings : tuple of str
+    warnings : tuple of Notice
     """
 
     log: ImuLog
     spectra: tuple[NoiseSpectrum, ...]
     analysis: LogAnalysis | None = None
-    warnings: tuple[str, ...] = field(default=())
+    warnings: tuple[Notice, ...] = field(default=())
 
     def allan_n(self, name: str) -> float | None:
         """The Allan-fit N of a channel, SI, or ``None`` (not resolved, or no analysis)."""
@@ -70,6 +71,9 @@ def log_spectra(
     for spectrum in spectra:
         for name, plateau in zip(spectrum.names, spectrum.plateaus, strict=True):
             if not plateau.found:
-                warnings.append(f"{name}: no white-noise plateau: {plateau.reason}")
+                warnings.append(
+                    notice("psd.no_plateau", "{channel}: no white-noise plateau: {reason}",
+                           channel=name, reason=plateau.reason)
+                )  # fmt: skip
     analysis = analyse_log(log) if allan else None
     return LogSpectra(log, spectra, analysis, tuple(warnings))

@@ -76,7 +76,7 @@ def test_clipping_with_given_extremes_is_clipping() -> None:
     data = np.column_stack([y, -y, rng.normal(size=n)])
     series = SensorSeries("gyro", t, data, analyse_time_ns(np.arange(n) * 10_000_000).timing)
     lines = clipping(series)
-    assert [line.split(":")[0] for line in lines] == ["gyro_x", "gyro_y"]
+    assert [line.channel for line in lines] == ["gyro_x", "gyro_y"]
     assert channel_clipping("gyro_x", y, "rad/s", (float(y.max()), float(y.min()))) == lines[0]
     assert channel_clipping("gyro_x", y, "rad/s") == lines[0]
 

@@ -10,6 +10,7 @@ import pytest
 from imuchar import allan_deviation
 from imuchar.analysis import AnalysisOptions, analyse_log
 from imuchar.checks import clipping, find_spikes, remove_spikes, robust_sigma, unit_warnings
+from imuchar.cli.names import FlagNames
 from imuchar.io.timing import analyse_time
 from imuchar.records import SensorSeries
 from imuchar.simulate import NoiseModel, simulate
@@ -74,7 +75,9 @@ def test_clipping_is_reported_and_plain_noise_is_not() -> None:
     assert clipping(_series(q)) == []
     y[20_000:20_030] = 19.6  # a knock that pinned the axis at its 2 g range
     lines = clipping(_series(y))
-    assert len(lines) == 1 and "accel_x: 30 samples at its maximum 19.6 m/s^2" in lines[0]
+    assert len(lines) == 1 and "accel_x: 30 samples at its maximum 19.6 m/s^2" in str(lines[0])
+    assert lines[0].code == "channel.clipped" and lines[0].channel == "accel_x"
+    assert lines[0].fields["extremes"] == (19.6,)
 
 
 def _still(gyro_scale: float = 1.0, accel_scale: float = 1.0, gravity: bool = True):  # type: ignore[no-untyped-def]
@@ -92,13 +95,17 @@ def _still(gyro_scale: float = 1.0, accel_scale: float = 1.0, gravity: bool = Tr
 def test_units_that_look_wrong_are_named() -> None:
     assert unit_warnings(_still()) == []
     deg = unit_warnings(_still(gyro_scale=180 / np.pi))  # deg/s logged as rad/s
-    assert len(deg) == 1 and "pass --gyro-unit deg/s" in deg[0]
+    assert len(deg) == 1 and "pass gyro_unit='deg/s'" in str(deg[0])
+    assert "pass --gyro-unit deg/s" in deg[0].render(FlagNames())
+    assert deg[0].code == "units.gyro_implausible"
     g = unit_warnings(_still(accel_scale=1 / 9.80665))  # g logged as m/s^2
-    assert len(g) == 1 and "is the log in g? pass --accel-unit g" in g[0]
+    assert len(g) == 1 and "is the log in g? pass accel_unit='g'" in str(g[0])
+    assert "is the log in g? pass --accel-unit g" in g[0].render(FlagNames())
     milli = unit_warnings(_still(accel_scale=1000 / 9.80665))
-    assert "in mg" in milli[0]
+    assert "in mg" in str(milli[0]) and milli[0].code == "units.accel_implausible"
     removed = unit_warnings(_still(gravity=False))
-    assert "gravity seems removed" in removed[0]
+    assert "gravity seems removed" in str(removed[0])
+    assert removed[0].code == "units.gravity_removed"
 
 
 def test_analysis_reports_and_removes_spikes() -> None:
@@ -108,7 +115,9 @@ def test_analysis_reports_and_removes_spikes() -> None:
     data[1000, 0] += 1.0
     log = dataclasses.replace(log, gyro=dataclasses.replace(log.gyro, data=data))
     kept = analyse_log(log)
-    line = next(w for w in kept.warnings if w.startswith("gyro_x: 1 single-sample spike"))
+    spike = next(w for w in kept.warnings if w.code == "channel.spikes")
+    line = spike.render(FlagNames())
+    assert spike.channel == "gyro_x" and line.startswith("gyro_x: 1 single-sample spike")
     assert "at 10 s after the first sample" in line and "--outliers remove" in line
     removed = analyse_log(log, AnalysisOptions(outliers="remove"))
     assert removed.channels[0].spikes_removed
@@ -134,7 +143,7 @@ def test_a_thin_tail_near_the_maximum_is_not_clipping() -> None:
     for start in (10_000, 30_000):
         q[start - 1], q[start : start + 8], q[start + 8] = 9.0, 19.6, 11.0  # in and out
     lines = clipping(_series(q))
-    assert len(lines) == 1 and "16 samples at its maximum 19.6 m/s^2" in lines[0]
+    assert len(lines) == 1 and "16 samples at its maximum 19.6 m/s^2" in str(lines[0])
 
 
 def test_gravity_pooled_from_two_orientations_is_one_g() -> None:
@@ -151,11 +160,14 @@ def test_gravity_pooled_from_two_orientations_is_one_g() -> None:
     # in g, the two orientations still say: is the log in g?
     in_g = dataclasses.replace(log, accel=dataclasses.replace(log.accel, data=data / 9.80665))
     (line,) = unit_warnings(in_g)
-    assert "norm 1 m/s^2" in line and "pass --accel-unit g" in line
+    assert "norm 1 m/s^2" in str(line) and "pass --accel-unit g" in line.render(FlagNames())
 
 
 def test_the_unit_hints_name_the_unit_and_scale_options() -> None:
     (gyro,) = unit_warnings(_still(gyro_scale=1000.0))  # mrad/s logged as rad/s
-    assert "--gyro-unit mrad/s" in gyro and "--gyro-scale X" in gyro
+    said = gyro.render(FlagNames())
+    assert "--gyro-unit mrad/s" in said and "--gyro-scale X" in said
     (accel,) = unit_warnings(_still(accel_scale=3.0))
-    assert "--accel-unit g, mg" in accel and "--accel-scale X" in accel
+    said = accel.render(FlagNames())
+    assert "--accel-unit g, mg" in said and "--accel-scale X" in said
+    assert "gyro_scale=X" in str(gyro) and "accel_scale=X" in str(accel)

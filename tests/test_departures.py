@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 
 from imuchar.allan.deviation import allan_deviation
-from imuchar.analysis import ChannelAnalysis, analyse_log, departure_warnings
+from imuchar.analysis import ChannelAnalysis, analyse_log
 from imuchar.arrays import output_step
 from imuchar.departures import find_departures
+from imuchar.findings import departure_warnings
 from imuchar.fit import fit_noise
 from imuchar.fit.tones import Tone
 from imuchar.render.allan import kalibr_yaml
@@ -137,4 +138,5 @@ def test_an_allan_n_the_spectrum_disagrees_with_is_a_warning() -> None:
     assert dep is not None and dep.psd_n is not None
     off = replace(ch, departures=replace(dep, psd_n=1.3 * dep.psd_n))
     (warning,) = departure_warnings([off])
-    assert "gyro_x: N from the Allan curve" in warning and "differ by -23 %" in warning
+    assert "gyro_x: N from the Allan curve" in str(warning) and "differ by -23 %" in str(warning)
+    assert warning.code == "departure.n_differs" and warning.channel == "gyro_x"

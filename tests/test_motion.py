@@ -51,7 +51,9 @@ def test_a_still_record_with_warm_up_and_temperature_drift_is_still() -> None:
 def test_a_moved_record_is_flagged_and_its_still_part_gives_the_truth() -> None:
     log = simulate(200.0, 3600.0, gyro=CONSUMER_GYRO, accel=CONSUMER_ACCEL, seed=1, moves=TURNS)
     moved = analyse_log(log)
-    assert any("the IMU was not still: 2 moves" in w for w in moved.warnings)
+    assert any("the IMU was not still: 2 moves" in str(w) for w in moved.warnings)
+    (notice,) = [w for w in moved.warnings if w.code == "motion.moved"]
+    assert len(notice.fields["moves_s"]) == 2
     whole = analyse_log(log, AnalysisOptions(motion="ignore"))
     truth = {"gyro": CONSUMER_GYRO.random_walk, "accel": CONSUMER_ACCEL.random_walk}
     for ch in moved.channels:
@@ -125,7 +127,7 @@ def test_gaps_longest_with_moves_uses_one_stretch_and_says_which(tmp_path: Path)
     # the longest is 605-1197 s, 592 s of samples at 200 Hz.
     for ch in analysis.channels:
         assert ch.curve.n_samples == pytest.approx(592 * 200, rel=0.01), ch.name
-    (line,) = [w for w in analysis.warnings if "not still" in w]
+    (line,) = [str(w) for w in analysis.warnings if w.code == "motion.moved"]
     assert "the longest stretch without a move or a gap alone (10:05-19:57)" in line
 
 

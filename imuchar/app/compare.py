@@ -21,6 +21,7 @@ from imuchar.analysis import AnalysisOptions
 from imuchar.comparison import Comparison, LogSummary, summarise
 from imuchar.errors import ImucharError, InputError, OptionError
 from imuchar.io.options import ReadOptions
+from imuchar.notices import OptionNames, python_names
 
 #: Suffixes of the files a folder of logs is searched for (ROS 2 bags are folders).
 LOG_SUFFIXES = (".mcap", ".bag", ".db3", ".parquet", ".pq", ".csv", ".txt")
@@ -93,6 +94,7 @@ class _Job:
     processes: int
     out_dir: str | None
     plot_format: str | None
+    names: OptionNames
 
 
 def _run(job: _Job) -> LogSummary:
@@ -110,7 +112,7 @@ def _run(job: _Job) -> LogSummary:
             stem = Path(job.out_dir) / _safe(job.label)
             target = f"{stem}.json"
             with atomic_output(target) as tmp:
-                tmp.write_text(to_json_text(analysis), encoding="utf-8")
+                tmp.write_text(to_json_text(analysis, job.names), encoding="utf-8")
             outputs.append(target)
             if job.plot_format is not None:
                 from imuchar.plot.allan import allan_figure, save_figure
@@ -121,7 +123,7 @@ def _run(job: _Job) -> LogSummary:
                 outputs.append(target)
         return summarise(analysis, job.path, job.label, outputs)
     except ImucharError as exc:
-        return LogSummary(path=job.path, label=job.label, error=str(exc))
+        return LogSummary(path=job.path, label=job.label, error=exc.message)
 
 
 def _safe(label: str) -> str:
@@ -138,6 +140,7 @@ def analyse_logs(
     out_dir: str | os.PathLike[str] | None = None,
     plot_format: str | None = None,
     on_done: Callable[[LogSummary], None] | None = None,
+    names: OptionNames = python_names,
 ) -> Comparison:
     """Analyse several logs, each on its own, and gather their summaries.
 
@@ -160,6 +163,8 @@ def analyse_logs(
         Also plot each log into ``out_dir``.
     on_done : callable, optional
         Called with each summary as it completes (in completion order), e.g. to report.
+    names : OptionNames
+        How the warnings in each log's JSON spell the options they name (picklable).
 
     Returns
     -------
@@ -169,12 +174,12 @@ def analyse_logs(
     """
     if jobs < 1:
         raise OptionError("jobs", jobs, "give at least 1")
-    names = labels(paths)
+    tags = labels(paths)
     options = AnalysisOptions() if analysis is None else analysis
     work = [
         _Job(p, n, reader or ReadOptions(), options, processes,
-             None if out_dir is None else str(out_dir), plot_format)
-        for p, n in zip(paths, names, strict=True)
+             None if out_dir is None else str(out_dir), plot_format, names)
+        for p, n in zip(paths, tags, strict=True)
     ]  # fmt: skip
     results: dict[str, LogSummary] = {}
     if jobs == 1 or len(work) == 1:
@@ -192,4 +197,4 @@ def analyse_logs(
                 results[summary.label] = summary
                 if on_done:
                     on_done(summary)
-    return Comparison(tuple(results[n] for n in names), dataclasses.asdict(options))
+    return Comparison(tuple(results[n] for n in tags), dataclasses.asdict(options))

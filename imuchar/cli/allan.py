@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from imuchar.allan.names import ESTIMATORS
+from imuchar.cli.names import flag_names, text, warn
 from imuchar.cli.options import (
     PLOT_FORMATS,
     check_output,
@@ -17,6 +18,7 @@ from imuchar.cli.options import (
 )
 from imuchar.cli.reader_options import read_options, reader_options
 from imuchar.errors import InputError, RecordTooShortError
+from imuchar.notices import prefixed
 
 if TYPE_CHECKING:  # numpy stays out of `imuchar --help`
     from imuchar.allan.taus import TauSpec
@@ -254,7 +256,7 @@ def allan(
     except InputError as exc:  # the samples' own problem: the message names no log either
         if str(exc).startswith(str(log)):
             raise
-        raise InputError(f"{log}: {exc}") from exc
+        raise InputError(prefixed(str(log), exc.message)) from exc
     texts: dict[str, str] = {}
     if kalibr_path:
         texts[kalibr_path] = kalibr_yaml(analysis, rostopic)
@@ -265,11 +267,11 @@ def allan(
                 err=True,
             )
     if json_path:
-        texts[json_path] = to_json_text(analysis)
+        texts[json_path] = to_json_text(analysis, flag_names())
     if csv_path:
         texts[csv_path] = curves_csv(analysis)
     for warning in analysis.warnings:
-        click.echo(f"imuchar: warning: {warning}", err=True)
+        warn(warning)
     click.echo(format_table(analysis), nl=False)
 
     def figure() -> Any:
@@ -303,10 +305,10 @@ def _many(
 
     def report(summary: LogSummary) -> None:
         if summary.error is not None:
-            click.echo(f"imuchar: error: {summary.error}", err=True)
+            click.echo(f"imuchar: error: {text(summary.error)}", err=True)
             return
         for warning in summary.warnings:
-            click.echo(f"imuchar: warning: {summary.label}: {warning}", err=True)
+            warn(warning, f"{summary.label}: ")
 
     plot_format = None
     if plot_path and out_dir:
@@ -314,12 +316,12 @@ def _many(
     comparison = analyse_logs(
         paths, jobs=jobs or 1, processes=cpus() if jobs in (None, 1) else 1,
         reader=read_options(reader), analysis=options, out_dir=out_dir, plot_format=plot_format,
-        on_done=report,
+        on_done=report, names=flag_names(),
     )  # fmt: skip
     click.echo(comparison_table(comparison), nl=False)
     texts = {}
     if json_path:
-        texts[json_path] = comparison_json(comparison)
+        texts[json_path] = comparison_json(comparison, flag_names())
     if csv_path:
         texts[csv_path] = comparison_csv(comparison)
 

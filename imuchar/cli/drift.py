@@ -6,7 +6,13 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
-from imuchar.cli.options import PLOT_FORMATS, check_output, write_outputs
+from imuchar.cli.options import (
+    DURATION,
+    PLOT_FORMATS,
+    QuantityType,
+    check_output,
+    write_outputs,
+)
 from imuchar.errors import InputError
 
 if TYPE_CHECKING:
@@ -43,17 +49,6 @@ def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
-def _duration(text: str, option: str) -> float:
-    from imuchar.cli.options import parse_duration
-
-    if text.strip().startswith("-"):
-        raise InputError(f"{option} {text}: a duration cannot be negative; give e.g. 60, 90s, 2h")
-    try:
-        return parse_duration(text)
-    except InputError as exc:
-        raise InputError(f"{option}: {exc}") from None
-
-
 def _build_spec(spec_path: str | None, preset: str | None, terms: dict[str, str | None]) -> ImuSpec:
     """The spec: a file or a preset (or nothing), with the command line's terms over it."""
     from dataclasses import replace
@@ -64,7 +59,9 @@ def _build_spec(spec_path: str | None, preset: str | None, terms: dict[str, str 
     from imuchar.spec.quantities import parse_quantity
 
     if spec_path is not None and preset is not None:
-        raise InputError("give --spec or --preset, not both (the terms options adjust either)")
+        raise click.UsageError(
+            "give --spec or --preset, not both (the terms options adjust either)"
+        )
     if spec_path is not None:
         spec = load_spec(spec_path)
     elif preset is not None:
@@ -96,24 +93,64 @@ def _build_spec(spec_path: str | None, preset: str | None, terms: dict[str, str 
 @click.command()
 @click.option("--spec", "spec_path", metavar="FILE", help="JSON of imuchar allan or spec --json.")
 @click.option("--preset", metavar="NAME", help="A preset of imuchar spec (MTx, GG5300...).")
-@click.option("--arw", metavar="Q", help="Gyro white noise, e.g. '0.2 deg/sqrt(h)'.")
-@click.option("--gyro-bias", metavar="Q", help="Gyro bias, one sigma per axis, e.g. '10 deg/h'.")
+@click.option(
+    "--arw",
+    metavar="Q",
+    type=QuantityType("N", "gyro"),
+    help="Gyro white noise, e.g. '0.2 deg/sqrt(h)'.",
+)
+@click.option(
+    "--gyro-bias",
+    metavar="Q",
+    type=QuantityType("bias", "gyro"),
+    help="Gyro bias, one sigma per axis, e.g. '10 deg/h'.",
+)
 @click.option(
     "--bias-instability",
     metavar="Q",
+    type=QuantityType("B", "gyro"),
     help="Gyro bias instability: the Allan floor (a datasheet's bias stability), e.g. '5 deg/h'.",
 )
-@click.option("--rrw", metavar="Q", help="Gyro rate random walk, e.g. '50 deg/h/sqrt(h)'.")
-@click.option("--vrw", metavar="Q", help="Accel white noise, e.g. '0.05 m/s/sqrt(h)'.")
-@click.option("--accel-bias", metavar="Q", help="Accel bias, one sigma per axis, e.g. '5 mg'.")
 @click.option(
-    "--accel-bias-instability", metavar="Q", help="Accel bias instability (floor), e.g. '50 ug'."
+    "--rrw",
+    metavar="Q",
+    type=QuantityType("K", "gyro"),
+    help="Gyro rate random walk, e.g. '50 deg/h/sqrt(h)'.",
 )
-@click.option("--accel-rrw", metavar="Q", help="Accel random walk, e.g. '4 ug/sqrt(s)'.")
-@click.option("--tilt", metavar="ANGLE", help="Initial tilt about x, e.g. '0.05 deg'.")
+@click.option(
+    "--vrw",
+    metavar="Q",
+    type=QuantityType("N", "accel"),
+    help="Accel white noise, e.g. '0.05 m/s/sqrt(h)'.",
+)
+@click.option(
+    "--accel-bias",
+    metavar="Q",
+    type=QuantityType("bias", "accel"),
+    help="Accel bias, one sigma per axis, e.g. '5 mg'.",
+)
+@click.option(
+    "--accel-bias-instability",
+    metavar="Q",
+    type=QuantityType("B", "accel"),
+    help="Accel bias instability (floor), e.g. '50 ug'.",
+)
+@click.option(
+    "--accel-rrw",
+    metavar="Q",
+    type=QuantityType("K", "accel"),
+    help="Accel random walk, e.g. '4 ug/sqrt(s)'.",
+)
+@click.option(
+    "--tilt",
+    metavar="ANGLE",
+    type=QuantityType("angle"),
+    help="Initial tilt about x, e.g. '0.05 deg'.",
+)
 @click.option(
     "--duration",
-    "duration_text",
+    "duration_s",
+    type=DURATION,
     metavar="TIME",
     default="60",
     show_default=True,
@@ -135,12 +172,15 @@ def _build_spec(spec_path: str | None, preset: str | None, terms: dict[str, str 
 )
 @click.option(
     "--floor-tau",
-    "floor_tau_text",
+    "floor_tau_s",
+    type=DURATION,
     metavar="TIME",
     help="Tau of the gyro's Allan floor (imuchar allan prints it) [default: the spec's, "
     "else the horizon].",
 )
-@click.option("--accel-floor-tau", "accel_floor_tau_text", metavar="TIME", help="Same, accel.")
+@click.option(
+    "--accel-floor-tau", "accel_floor_tau_s", type=DURATION, metavar="TIME", help="Same, accel."
+)
 @click.option("--include-bounds", is_flag=True, help="Propagate terms that are only upper bounds.")
 @click.option("--json", "json_path", metavar="PATH", help="Write imuchar.drift/1 JSON.")
 @click.option("--csv", "csv_path", metavar="PATH", help="Write the curves as CSV.")
@@ -149,13 +189,13 @@ def drift(
     spec_path: str | None,
     preset: str | None,
     tilt: str | None,
-    duration_text: str,
+    duration_s: float,
     rate_hz: float | None,
     runs: int,
     seed: int,
     latitude_deg: float | None,
-    floor_tau_text: str | None,
-    accel_floor_tau_text: str | None,
+    floor_tau_s: float | None,
+    accel_floor_tau_s: float | None,
     include_bounds: bool,
     json_path: str | None,
     csv_path: str | None,
@@ -174,18 +214,12 @@ def drift(
     from imuchar.render.drift import curves_csv, format_table, to_json_text
     from imuchar.spec.quantities import parse_quantity
 
-    duration_s = _duration(duration_text, "--duration")
     floor_tau: dict[Sensor, float] = {}
-    if floor_tau_text is not None:
-        floor_tau["gyro"] = _duration(floor_tau_text, "--floor-tau")
-    if accel_floor_tau_text is not None:
-        floor_tau["accel"] = _duration(accel_floor_tau_text, "--accel-floor-tau")
-    tilt_rad = 0.0
-    if tilt is not None:
-        try:
-            tilt_rad = parse_quantity(tilt, "angle")
-        except InputError as exc:
-            raise InputError(f"--tilt: {exc}") from None
+    if floor_tau_s is not None:
+        floor_tau["gyro"] = floor_tau_s
+    if accel_floor_tau_s is not None:
+        floor_tau["accel"] = accel_floor_tau_s
+    tilt_rad = 0.0 if tilt is None else parse_quantity(tilt, "angle")
     for path in (json_path, csv_path):
         check_output(path)
     check_output(plot_path, PLOT_FORMATS)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import click
 
+from imuchar.cli.names import warn
+
 
 def _mb(n: int) -> str:
     return f"{n / 1e6:.1f} MB" if n >= 1e5 else f"{n} bytes"
@@ -69,4 +71,4 @@ def info(log: str, time_source: str | None) -> None:
         if stepped:
             click.echo(f"  output step (LSB, SI): {', '.join(stepped)}")
     for warning in found.warnings:
-        click.echo(f"imuchar: warning: {warning}", err=True)
+        warn(warning)

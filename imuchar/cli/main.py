@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import sys
+from typing import Any
 
 import click
 
@@ -14,7 +15,32 @@ from imuchar.errors import ImucharError, OptionError, caused_by_interrupt
 
 class _Group(click.Group):
     """Turns an :class:`ImucharError` into one line on stderr, options spelled as the flags
-    of the command that ran; exit status 2 for an :class:`OptionError` (a usage error), else 1."""
+    of the command that ran; exit status 2 for an :class:`OptionError` (a usage error), else 1.
+    Click's own usage errors are one line too, with exit status 2."""
+
+    def main(  # type: ignore[override]
+        self,
+        args: list[str] | None = None,
+        prog_name: str | None = None,
+        complete_var: str | None = None,
+        standalone_mode: bool = True,
+        **extra: Any,
+    ) -> Any:
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, False, **extra)
+        try:
+            code = super().main(args, prog_name, complete_var, False, **extra)
+        except click.UsageError as exc:
+            where = exc.ctx.command_path if exc.ctx is not None else "imuchar"
+            click.echo(f"imuchar: error: {exc.format_message()} (see {where} --help)", err=True)
+            sys.exit(2)
+        except click.ClickException as exc:
+            click.echo(f"imuchar: error: {exc.format_message()}", err=True)
+            sys.exit(exc.exit_code)
+        except click.Abort:
+            click.echo("imuchar: interrupted", err=True)
+            sys.exit(130)
+        sys.exit(code if isinstance(code, int) else 0)
 
     def invoke(self, ctx: click.Context) -> object:
         try:

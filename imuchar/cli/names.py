@@ -8,10 +8,11 @@ the few flags below whose keyword differs, or else as ``--`` and the keyword wit
 from __future__ import annotations
 
 import shlex
+from dataclasses import dataclass, field
 
 import click
 
-from imuchar.notices import Message, Option, OptionNames
+from imuchar.notices import Message, Option
 
 _FLAG = {
     "rate_hz": "--rate",
@@ -20,8 +21,15 @@ _FLAG = {
     "floor_tau_s": "--floor-tau",
     "processes": "--jobs",
     "duration_s": "--duration",
+    "convention": "--one-sided/--two-sided",
+    "window_s": "--window",
 }
 """Keywords whose flag is not the keyword with dashes."""
+_VALUE_FLAG = {
+    ("convention", "one-sided"): "--one-sided",
+    ("convention", "two-sided"): "--two-sided",
+}
+"""A keyword and value that one flag says alone."""
 
 
 def _flag(name: str, command: click.Command | None) -> str:
@@ -43,21 +51,33 @@ def _value(value: object) -> str:
     return shlex.quote(text) if text != shlex.quote(text) else text
 
 
-def flag_names(command: click.Command | None = None) -> OptionNames:
-    """Spell options as the flags of ``command`` (default: the running one)."""
-    if command is None:
-        ctx = click.get_current_context(silent=True)
-        command = ctx.command if ctx is not None else None
+@dataclass(frozen=True)
+class FlagNames:
+    """An :data:`~imuchar.notices.OptionNames` that spells options as flags (picklable, so
+    that a worker process of several logs spells them as the CLI does)."""
 
-    def names(option: Option) -> str:
-        flag = _flag(option.name, command)
+    flags: dict[str, str] = field(default_factory=dict)
+
+    def __call__(self, option: Option) -> str:
+        alone = _VALUE_FLAG.get((option.name, str(option.value)))
+        if alone is not None:
+            return alone
+        flag = self.flags.get(option.name) or _flag(option.name, None)
         if option.value is None:
             return flag
         if option.placeholder:
             return f"{flag} {option.value}"
         return f"{flag} {_value(option.value)}"
 
-    return names
+
+def flag_names(command: click.Command | None = None) -> FlagNames:
+    """Spell options as the flags of ``command`` (default: the running one)."""
+    if command is None:
+        ctx = click.get_current_context(silent=True)
+        command = ctx.command if ctx is not None else None
+    params = command.params if command is not None else []
+    names = [p.name for p in params if isinstance(p, click.Option) and p.name]
+    return FlagNames({name: _flag(name, command) for name in names})
 
 
 def text(message: Message | str, command: click.Command | None = None) -> str:

@@ -225,6 +225,8 @@ class DurationType(_FloatParamType):
     ) -> float:
         if isinstance(value, float):
             return value
+        if str(value).strip().startswith("-"):
+            self.fail(f"{value}: a duration cannot be negative; give e.g. 60, 90s, 2h", param, ctx)
         try:
             return parse_duration(value)
         except InputError as exc:
@@ -233,6 +235,31 @@ class DurationType(_FloatParamType):
 
 DURATION = DurationType()
 """Use as ``type=DURATION``: ``--duration 20m`` arrives as ``1200.0``."""
+
+if TYPE_CHECKING:
+    _StrParamType = click.ParamType[str]
+else:
+    _StrParamType = click.ParamType
+
+
+class QuantityType(_StrParamType):
+    """A click type for a figure with its unit (``'0.2 deg/sqrt(h)'``) of one kind: checked
+    with :func:`imuchar.spec.quantities.parse_quantity` (a bad one is a usage error), passed on
+    as the text."""
+
+    name = "quantity"
+
+    def __init__(self, kind: str, sensor: str | None = None) -> None:
+        self.kind, self.sensor = kind, sensor
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> str:
+        from imuchar.spec.quantities import parse_quantity
+
+        try:
+            parse_quantity(str(value), self.kind, self.sensor)  # type: ignore[arg-type]
+        except InputError as exc:
+            self.fail(str(exc), param, ctx)
+        return str(value)
 
 
 #: Where a container's CPU quota is (cgroup v2, then v1): a quota of 2 CPUs on a 16-CPU host.

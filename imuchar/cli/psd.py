@@ -7,6 +7,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
+from imuchar.cli.names import flag_names, warn
 from imuchar.cli.options import PLOT_FORMATS, check_output, cpus, write_outputs
 from imuchar.cli.reader_options import read_options, reader_options
 
@@ -55,7 +56,7 @@ def echo_spectra(spectra: LogSpectra) -> None:
     from imuchar.render.psd import format_spectra
 
     for warning in spectra.warnings:
-        click.echo(f"imuchar: warning: {warning}", err=True)
+        warn(warning)
     click.echo(format_spectra(spectra), nl=False)
 
 
@@ -93,9 +94,10 @@ def psd(
     if json_path or csv_path:
         from imuchar.render.psd import spectra_csv, spectra_json_text
 
-        for path, render in ((json_path, spectra_json_text), (csv_path, spectra_csv)):
-            if path:
-                texts[path] = render(spectra)
+        if json_path:
+            texts[json_path] = spectra_json_text(spectra, flag_names())
+        if csv_path:
+            texts[csv_path] = spectra_csv(spectra)
 
     def figure() -> Any:
         from imuchar.plot.psd import psd_figure

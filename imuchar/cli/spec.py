@@ -7,7 +7,8 @@ from typing import Any
 
 import click
 
-from imuchar.cli.options import DURATION, check_output, write_outputs
+from imuchar.cli.names import flag_names, text
+from imuchar.cli.options import DURATION, QuantityType, check_output, write_outputs
 from imuchar.cli.psd import echo_spectra, spectra_of, spectrum_options
 from imuchar.cli.reader_options import reader_options
 from imuchar.errors import InputError
@@ -38,8 +39,9 @@ def _dest(option: str) -> str:
 
 
 def _figure_options(func: Any) -> Any:
-    for option, _, _, text in reversed(FIGURES):
-        func = click.option(option, _dest(option), metavar="QUANTITY", help=text)(func)
+    for option, sensor, term, said in reversed(FIGURES):
+        kind = QuantityType("B" if term == "floor" else term, sensor)
+        func = click.option(option, _dest(option), metavar="QUANTITY", type=kind, help=said)(func)
     return func
 
 
@@ -114,7 +116,7 @@ def spec(
             ) if value is not None
         ]  # fmt: skip
         if extra:
-            raise InputError(
+            raise click.UsageError(
                 f"--from-psd {from_psd} is a log, and {extra[0]} does not apply to it; "
                 "imuchar allan LOG --json gives a spec of a log"
             )
@@ -123,7 +125,7 @@ def spec(
     used = [k for k, v in reader.items() if v is not None and k != "rate_hz"]
     if used:
         flag = "--" + used[0].replace("_", "-").replace("time-source", "time")
-        raise InputError(f"{flag} applies to a log, given as --from-psd LOG")
+        raise click.UsageError(f"{flag} applies to a log, given as --from-psd LOG")
     rate_hz: float | None = reader["rate_hz"]
     _spec(
         spec_file, preset, from_psd, one_sided, figures, rate_hz, over_s, json_path,
@@ -158,11 +160,12 @@ def _spec(
     from imuchar.spec.datasheet import merge_spec, parse_datasheet
     from imuchar.spec.files import load_spec, spec_to_json_text
     from imuchar.spec.presets import get_preset
+    from imuchar.spec.quantities import starts_with_number
 
     if spec_file is not None and preset is not None:
-        raise InputError(f"give SPEC_FILE ({spec_file}) or --preset {preset}, not both")
+        raise click.UsageError(f"give SPEC_FILE ({spec_file}) or --preset {preset}, not both")
     if one_sided is not None and from_psd is None:
-        raise InputError(
+        raise click.UsageError(
             "--one-sided and --two-sided say how to read --from-psd; give --from-psd too"
         )
     base = load_spec(spec_file) if spec_file else get_preset(preset) if preset else None
@@ -175,26 +178,27 @@ def _spec(
         try:
             white = read_white_noise(from_psd, convention)  # type: ignore[arg-type]
         except InputError as exc:
-            if "has no number" in str(exc):
-                raise InputError(
-                    f"--from-psd {from_psd}: no such log file, and not a figure such as "
-                    "'0.0144 (deg/h)^2/Hz' or '25 ug/sqrt(Hz)'"
+            if not starts_with_number(from_psd):
+                raise click.BadParameter(
+                    f"{from_psd}: no such log file, and not a figure such as "
+                    "'0.0144 (deg/h)^2/Hz' or '25 ug/sqrt(Hz)'",
+                    param_hint="--from-psd",
                 ) from exc
-            raise InputError(f"--from-psd: {exc}") from exc
+            raise click.BadParameter(text(exc.message), param_hint="--from-psd") from exc
         if (white.sensor, "N") in values:
             option = names[(white.sensor, "N")]
-            raise InputError(
+            raise click.UsageError(
                 f"--from-psd {from_psd} and {option} both give the {white.sensor} N; give one"
             )
         values[(white.sensor, "N")] = white.n
     if base is None and not values:
-        raise InputError(
+        raise click.UsageError(
             "nothing to show: give a spec or allan JSON file, --preset NAME, datasheet figures "
             "(--arw '0.2 deg/sqrt(h)' ...), or --from-psd '0.0144 (deg/h)^2/Hz' (imuchar spec "
             "--help)"
         )
     if white is not None:
-        click.echo(format_white_noise(white, rate_hz), nl=False)
+        click.echo(format_white_noise(white, rate_hz, flag_names()), nl=False)
     whole = base is not None or len(values) > 1 or json_path or kalibr_path or over_s
     if white is not None and not whole:
         return
@@ -218,5 +222,5 @@ def _spec(
         texts_out[json_path] = spec_to_json_text(result)
     if white is not None:
         click.echo("")
-    click.echo(format_spec(result, over_s), nl=False)
+    click.echo(format_spec(result, over_s, flag_names()), nl=False)
     write_outputs(texts_out)

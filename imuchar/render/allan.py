@@ -16,6 +16,7 @@ from imuchar.allan.names import TITLES
 from imuchar.analysis import ChannelAnalysis, LogAnalysis
 from imuchar.errors import InputError
 from imuchar.fit import TERM_NAMES
+from imuchar.notices import OptionNames, python_names
 from imuchar.records import SENSORS, Sensor, SensorSeries
 from imuchar.render.kalibr import KALIBR_KEYS, KalibrEntry, format_kalibr
 from imuchar.units import DATASHEET, SI_LABEL, TERM_TITLES
@@ -158,8 +159,9 @@ def _fit_json(ch: ChannelAnalysis) -> dict[str, Any]:
     return out
 
 
-def to_json(analysis: LogAnalysis) -> dict[str, Any]:
-    """The ``imuchar.allan/1`` document of an analysis (SI throughout, ``null`` = not resolved)."""
+def to_json(analysis: LogAnalysis, names: OptionNames = python_names) -> dict[str, Any]:
+    """The ``imuchar.allan/1`` document of an analysis (SI throughout, ``null`` = not resolved);
+    ``names`` spells the options the warnings name."""
     log = analysis.log
     first = log.sensors[0]
     channels = [_channel_json(c) for c in analysis.channels]
@@ -182,7 +184,7 @@ def to_json(analysis: LogAnalysis) -> dict[str, Any]:
         "confidence": analysis.channels[0].curve.confidence if channels else None,
         "motion": _motion_json(analysis),
         "channels": channels,
-        "warnings": list(analysis.warnings),
+        "warnings": [w.render(names) for w in analysis.warnings],
     }
 
 
@@ -205,9 +207,9 @@ def _motion_json(analysis: LogAnalysis) -> dict[str, Any] | None:
     }
 
 
-def to_json_text(analysis: LogAnalysis) -> str:
+def to_json_text(analysis: LogAnalysis, names: OptionNames = python_names) -> str:
     """:func:`to_json` as text (NaN never appears: it is ``null``)."""
-    return json.dumps(to_json(analysis), indent=1, allow_nan=False) + "\n"
+    return json.dumps(to_json(analysis, names), indent=1, allow_nan=False) + "\n"
 
 
 def curves_csv(analysis: LogAnalysis) -> str:

@@ -7,6 +7,7 @@ import json
 import math
 
 from imuchar.comparison import COMPARED, SCHEMA, Comparison
+from imuchar.notices import OptionNames, python_names, render
 from imuchar.units import DATASHEET
 
 
@@ -50,8 +51,9 @@ def comparison_table(comparison: Comparison) -> str:
     return "\n".join(lines) + "\n"
 
 
-def comparison_json(comparison: Comparison) -> str:
-    """The ``imuchar.allan-compare/1`` document (SI, ``null`` = not resolved)."""
+def comparison_json(comparison: Comparison, names: OptionNames = python_names) -> str:
+    """The ``imuchar.allan-compare/1`` document (SI, ``null`` = not resolved); ``names``
+    spells the options the warnings and errors name."""
     from imuchar.version import __version__
 
     def num(v: float | None) -> float | None:
@@ -65,9 +67,10 @@ def comparison_json(comparison: Comparison) -> str:
         },
         "logs": [
             {
-                "path": s.path, "label": s.label, "error": s.error,
+                "path": s.path, "label": s.label,
+                "error": None if s.error is None else render(s.error, names),
                 "rate_hz": num(s.rate_hz), "duration_s": num(s.duration_s),
-                "outputs": list(s.outputs), "warnings": list(s.warnings),
+                "outputs": list(s.outputs), "warnings": [w.render(names) for w in s.warnings],
                 "channels": {
                     c.name: {
                         "sensor": c.sensor,

@@ -1,4 +1,4 @@
-"""Kalibr ``imu.yaml``: one writer for ``imuchar allan --kalibr`` and ``imuchar spec --kalibr``.
+"""Kalibr ``imu.yaml``: one writer for the Kalibr outputs of ``imuchar allan`` and ``imuchar spec``.
 
 Kalibr takes four continuous-time figures: each sensor's noise density (IEEE 952 N,
 rad/s/sqrt(Hz) or m/s^2/sqrt(Hz), two-sided) and random walk (K, rad/s^2/sqrt(Hz) or
@@ -13,6 +13,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from imuchar.errors import InputError
+from imuchar.notices import Option, say
 from imuchar.records import Sensor
 from imuchar.spec.model import ImuSpec
 from imuchar.units import SI_LABEL
@@ -27,9 +28,9 @@ KALIBR_KEYS: dict[tuple[Sensor, str], str] = {
 }
 
 _OPTION = {
-    ("gyro", "N"): "--arw", ("gyro", "K"): "--rrw",
-    ("accel", "N"): "--vrw", ("accel", "K"): "--accel-rrw",
+    ("gyro", "N"): "arw", ("gyro", "K"): "rrw", ("accel", "N"): "vrw", ("accel", "K"): "accel_rrw",
 }  # fmt: skip
+"""The figure that gives each (sensor, term), by the keyword of ``imuchar spec``'s option."""
 
 
 @dataclass(frozen=True)
@@ -107,7 +108,7 @@ def spec_kalibr_yaml(spec: ImuSpec, rostopic: str = "/imu0") -> str:
     """A Kalibr ``imu.yaml`` of a spec (its N and K of both sensors, and its rate).
 
     An upper bound in the spec (a term that ``imuchar allan`` did not resolve) is written as
-    such and the comment says so, as ``imuchar allan --kalibr`` does.
+    such and the comment says so, as the Kalibr output of ``imuchar allan`` does.
 
     Raises
     ------
@@ -120,14 +121,15 @@ def spec_kalibr_yaml(spec: ImuSpec, rostopic: str = "/imu0") -> str:
         sensor, term = missing[0]
         names = ", ".join(f"{s} {t}" for s, t in missing)
         raise InputError(
-            f"{spec.source} has no {names}; Kalibr's imu.yaml needs N and K of both sensors: "
-            f"give {_OPTION[(sensor, term)]} (and the others missing), or leave out --kalibr"
-        )
+            say("{source} has no {names}; Kalibr's imu.yaml needs N and K of both sensors: give "
+                "{figure} (and the others missing), or leave out {kalibr}", source=spec.source,
+                names=names, figure=Option(_OPTION[(sensor, term)]), kalibr=Option("kalibr"))
+        )  # fmt: skip
     if spec.rate_hz is None:
         raise InputError(
-            f"{spec.source} has no sampling rate; Kalibr's imu.yaml needs update_rate: give "
-            "--rate HZ"
-        )
+            say("{source} has no sampling rate; Kalibr's imu.yaml needs update_rate: give {rate}",
+                source=spec.source, rate=Option("rate_hz", "HZ", True))
+        )  # fmt: skip
     entries: dict[tuple[Sensor, str], KalibrEntry] = {}
     for sensor, term in KALIBR_KEYS:
         s = spec.sensor(sensor)

@@ -6,6 +6,7 @@ import json
 import math
 from typing import Any
 
+from imuchar.notices import OptionNames, python_names
 from imuchar.psd import NoiseSpectrum
 from imuchar.spec.conversions import plateau_units
 from imuchar.spectra import LogSpectra
@@ -68,8 +69,9 @@ def format_spectra(spectra: LogSpectra) -> str:
     return "\n".join(out) + "\n"
 
 
-def spectra_json(spectra: LogSpectra) -> dict[str, Any]:
-    """The ``imuchar.psd/1`` document: SI, one-sided PSDs, plateaus, N from both methods."""
+def spectra_json(spectra: LogSpectra, names: OptionNames = python_names) -> dict[str, Any]:
+    """The ``imuchar.psd/1`` document: SI, one-sided PSDs, plateaus, N from both methods;
+    ``names`` spells the options the warnings name."""
     log = spectra.log
     sensors = []
     for s in spectra.spectra:
@@ -99,13 +101,13 @@ def spectra_json(spectra: LogSpectra) -> dict[str, Any]:
         "overlap": 0.5,
         "convention": "one-sided",
         "sensors": sensors,
-        "warnings": list(spectra.warnings),
+        "warnings": [w.render(names) for w in spectra.warnings],
     }
 
 
-def spectra_json_text(spectra: LogSpectra) -> str:
+def spectra_json_text(spectra: LogSpectra, names: OptionNames = python_names) -> str:
     """:func:`spectra_json` as text."""
-    return json.dumps(spectra_json(spectra), indent=1, allow_nan=False) + "\n"
+    return json.dumps(spectra_json(spectra, names), indent=1, allow_nan=False) + "\n"
 
 
 def spectra_csv(spectra: LogSpectra) -> str:

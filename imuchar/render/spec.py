@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from imuchar.notices import Option, OptionNames, python_names
 from imuchar.records import SENSORS
 from imuchar.spec.conversions import (
     DEFAULT_CONVENTION,
@@ -57,7 +58,9 @@ def format_figures(figures: Iterable[Figure]) -> list[str]:
     return lines
 
 
-def format_spec(spec: ImuSpec, over_s: float | None = None) -> str:
+def format_spec(
+    spec: ImuSpec, over_s: float | None = None, names: OptionNames = python_names
+) -> str:
     """Every known term of both sensors in every unit, with the conventions said.
 
     Parameters
@@ -65,10 +68,13 @@ def format_spec(spec: ImuSpec, over_s: float | None = None) -> str:
     spec : ImuSpec
     over_s : float or None
         Averaging time of the bias random walk ``BS / sqrt(t)``, s.
+    names : OptionNames
+        How the hints spell the options they name.
     """
-    rate = f"rate {spec.rate_hz:g} Hz" if spec.rate_hz is not None else "no rate (--rate HZ "
-    if spec.rate_hz is None:
-        rate += "gives the per-sample sigmas)"
+    if spec.rate_hz is not None:
+        rate = f"rate {spec.rate_hz:g} Hz"
+    else:
+        rate = f"no rate ({names(Option('rate_hz', 'HZ', True))} gives the per-sample sigmas)"
     out = [f"{spec.source}: {rate}"]
     out += _wrap(CONVENTIONS_NOTE)
     for note in spec.notes:
@@ -82,12 +88,16 @@ def format_spec(spec: ImuSpec, over_s: float | None = None) -> str:
         out.append(sensor)
         out += format_figures(figures)
         if over_s is None and spec.sensor(sensor).B is not None:
-            out.append("  (--over 100s gives the bias random walk BS/sqrt(t))")
+            over = names(Option("over_s", "100s", True))
+            out.append(f"  ({over} gives the bias random walk BS/sqrt(t))")
     return "\n".join(out) + "\n"
 
 
-def format_white_noise(inp: WhiteNoiseInput, rate_hz: float | None = None) -> str:
-    """N of one white-noise figure in every unit, with how the figure was read."""
+def format_white_noise(
+    inp: WhiteNoiseInput, rate_hz: float | None = None, names: OptionNames = python_names
+) -> str:
+    """N of one white-noise figure in every unit, with how the figure was read (``names``
+    spells the options the hints name)."""
     if inp.form == "walk":
         how = "a random walk (no spectrum convention)"
     else:
@@ -98,14 +108,16 @@ def format_white_noise(inp: WhiteNoiseInput, rate_hz: float | None = None) -> st
             else ("S = 2 N^2" if inp.form == "psd" else "density = sqrt(2) N")
         )
         default = " (the default)" if inp.convention == DEFAULT_CONVENTION else ""
-        other = "--one-sided" if inp.convention == "two-sided" else "--two-sided"
+        other = names(Option("convention", "one-sided" if inp.convention == "two-sided"
+                             else "two-sided"))  # fmt: skip
         how = f"a {inp.convention} {what}{default}: {law}; {other} reads it the other way"
     out = _wrap(f"{inp.sensor} white noise from {inp.text.strip()}, read as {how}")
     out += _wrap(CONVENTIONS_NOTE)
     out.append("")
     out += format_figures(white_noise_figures(inp.sensor, inp.n, rate_hz))
     if rate_hz is None:
-        out.append("  (--rate HZ gives the per-sample sigma N sqrt(rate))")
+        rate = names(Option("rate_hz", "HZ", True))
+        out.append(f"  ({rate} gives the per-sample sigma N sqrt(rate))")
     return "\n".join(out) + "\n"
 
 

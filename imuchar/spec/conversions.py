@@ -39,7 +39,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
-from imuchar.errors import InputError
+from imuchar.errors import InputError, OptionError
+from imuchar.notices import Option, say
 from imuchar.records import SENSORS, Sensor
 from imuchar.spec.model import FLICKER_FLOOR, ImuSpec, SensorSpec
 from imuchar.units import DEG, HOUR, SQRT_HOUR, STANDARD_GRAVITY, DisplayUnit
@@ -256,7 +257,7 @@ def bias_random_walk(stability: float, over_s: float) -> float:
         rad/s/sqrt(s) or m/s^2/sqrt(s) (the dimension of K).
     """
     if not (math.isfinite(over_s) and over_s > 0.0):
-        raise InputError(f"--over {over_s!r} s: the time of a bias stability must be > 0")
+        raise OptionError("over_s", over_s, "the time of a bias stability must be > 0 s")
     return stability / math.sqrt(over_s)
 
 
@@ -577,7 +578,7 @@ def read_white_noise(text: str, convention: Convention | None = None) -> WhiteNo
         If the text is not a figure of white noise of either sensor (the message says what
         it is), is negative, or a convention is given for a random walk (which has none).
     """
-    from imuchar.spec.quantities import describe, parse_quantity
+    from imuchar.spec.quantities import NegativeQuantityError, describe, parse_quantity
 
     candidates: tuple[tuple[Sensor, Literal["psd", "N"]], ...] = (
         ("gyro", "psd"), ("gyro", "N"), ("accel", "psd"), ("accel", "N"),
@@ -585,17 +586,20 @@ def read_white_noise(text: str, convention: Convention | None = None) -> WhiteNo
     for sensor, kind in candidates:
         try:
             value = parse_quantity(text, kind, sensor)
-        except InputError as exc:
-            if "cannot be negative" in str(exc):
-                raise
+        except NegativeQuantityError:
+            raise
+        except InputError:
             continue
         form: Form = "psd" if kind == "psd" else "density" if _HERTZ.search(text) else "walk"
         if form == "walk":
             if convention is not None:
-                raise InputError(
-                    f"{text.strip()} is a random walk, which has no sides; --one-sided and "
-                    "--two-sided apply to a PSD or a noise density (a unit with Hz)"
-                )
+                problem = "a random walk has no sides"
+                raise OptionError(
+                    "convention", convention, problem, message=say(
+                        "{text} is a random walk, which has no sides; {option} applies to a "
+                        "PSD or a noise density (a unit with Hz)", text=text.strip(),
+                        option=Option("convention"))
+                )  # fmt: skip
             return WhiteNoiseInput(text, sensor, form, None, value, value)
         chosen = _convention(convention or DEFAULT_CONVENTION)
         n = n_from_psd(value, chosen) if form == "psd" else n_from_density(value, chosen)

@@ -138,8 +138,17 @@ def normalise(text: str) -> str:
 _LEADING_NUMBER = re.compile(r"\s*[-+]?(?:\d|\.\d)")
 
 
+class NegativeQuantityError(InputError):
+    """A figure of the right kind, but negative (a size that cannot be)."""
+
+
+def starts_with_number(text: str) -> bool:
+    """Whether ``text`` starts as a quantity does (a number, after optional spaces and sign)."""
+    return _LEADING_NUMBER.match(text) is not None
+
+
 def _quantity(text: str) -> pint.Quantity[Any]:
-    if not _LEADING_NUMBER.match(text):
+    if not starts_with_number(text):
         raise InputError(
             f"{text!r} has no number; write a number and a unit, e.g. '0.2 deg/sqrt(h)'"
         )
@@ -215,7 +224,7 @@ def parse_quantity(text: str, kind: Kind, sensor: Sensor | None = None) -> float
             f"e.g. {number} {info.example}"
         )
     if value < 0.0 and kind != "angle":
-        raise InputError(f"{text.strip()}: {info.title} cannot be negative")
+        raise NegativeQuantityError(f"{text.strip()}: {info.title} cannot be negative")
     return value
 
 
