@@ -322,80 +322,161 @@ def _find(names: Sequence[str], wanted: str, label: str, option: str) -> str:
 
 
 def select_columns(names: Sequence[str], label: str, opts: TableOptions) -> Selection:
-    """Choose the time and sensor columns from the options or the column names."""
+    """Choose the time and sensor columns from the options or the column names.
+
+    Parameters
+    ----------
+    names : sequence of str
+        The table's columns, in order.
+    label : str
+        The log (its path), which starts the messages.
+    opts : TableOptions
+        The options, checked by :func:`validate_options`: columns they name win over those
+        the names suggest, and their units over the units in the names.
+
+    Returns
+    -------
+    Selection
+        The time column (None: none found), the unit its name declares, the channels of each
+        sensor found (their columns, axes and declared unit) and the warnings of the choice.
+
+    Raises
+    ------
+    LogError
+        If a named column is missing, a name declares a unit imuchar does not read (and no
+        option says it), a sensor's columns declare different units, or no sensor is found.
+    InputError
+        If a column is given twice for a sensor, or for both sensors.
+    """
     parsed = {name: _parse_name(name) for name in names}
-    warnings: list[str] = []
-    if opts.time_column is not None:
-        time: str | None = _find(names, opts.time_column, label, COLUMN_OPTION["time"])
-    else:
-        times = [n for n in names if parsed[n].kind == "time"]
-        time = times[0] if times else None
-        if len(times) > 1:
-            warnings.append(
-                f"several time columns ({found_names(times)}); used {time!r}; pass "
-                "--time-column NAME to choose"
-            )
+    time, warnings = _time_column(names, parsed, label, opts)
     time_unit = None if time is None else _column_unit(time, "time", label, opts.time_unit)
     sensors: dict[Sensor, Channels | None] = {}
     incomplete: list[str] = []
     for sensor in SENSORS:
         given = opts.gyro_columns if sensor == "gyro" else opts.accel_columns
-        option = COLUMN_OPTION[sensor]
-        axes: tuple[str, ...] = AXES
         if given is not None:
-            chosen = tuple(_find(names, g, label, option) for g in given)
-            check_repeats(chosen, option, label)
+            chosen = tuple(_find(names, g, label, COLUMN_OPTION[sensor]) for g in given)
+            check_repeats(chosen, COLUMN_OPTION[sensor], label)
             axes = _axes_of(chosen, sensor, parsed)
         else:
-            families: dict[str, dict[str, str]] = {}
-            for n in names:
-                if parsed[n].kind == sensor:
-                    families.setdefault(parsed[n].stem, {}).setdefault(parsed[n].axis, n)
-            complete = [tuple(f[a] for a in AXES) for f in families.values() if len(f) == 3]
-            partial = [f for f in families.values() if len(f) < 3]
-            if not complete and partial:
-                # No family of three axes: the one of the most axes is the sensor (a one- or
-                # two-axis log); the others are ignored, as beside a complete family.
-                best = max(partial, key=len)
-                partial.remove(best)
-                axes = tuple(a for a in AXES if a in best)
-                complete = [tuple(best[a] for a in axes)]
-            incomplete += [", ".join(f.values()) for f in partial]
-            if not complete:
+            found, axes, ignored, said = _family(names, parsed, sensor)
+            incomplete += ignored
+            warnings += said
+            if found is None:
                 sensors[sensor] = None
                 continue
-            chosen = complete[0]
-            if len(complete) > 1:
-                others = "; ".join(", ".join(c) for c in complete[1:])
-                warnings.append(
-                    f"several {sensor} column families; used {', '.join(chosen)} and not "
-                    f"{others}; pass {option} to choose"
-                )
-        option_unit = opts.gyro_unit if sensor == "gyro" else opts.accel_unit
-        declared = [_column_unit(c, sensor, label, option_unit) for c in chosen]
-        units = {u for u in declared if u is not None}
-        if len({sensor_unit_scale(u, sensor) for u in units}) > 1:
-            raise LogError(
-                f"{label}: the {sensor} columns {', '.join(chosen)} have different units "
-                f"({', '.join(sorted(units))}); rename them or convert the file"
-            )
-        sensors[sensor] = Channels(chosen, min(units) if units else None, axes)
-    gyro, accel = sensors["gyro"], sensors["accel"]
+            chosen = found
+        unit = _declared_unit(chosen, sensor, label, opts.unit_of(sensor))
+        sensors[sensor] = Channels(chosen, unit, axes)
+    _check_sensors(sensors["gyro"], sensors["accel"], names, incomplete, label)
+    if incomplete:
+        warnings.append(f"ignored incomplete axis columns: {'; '.join(incomplete)}")
+    return Selection(time, time_unit, sensors["gyro"], sensors["accel"], tuple(warnings))
+
+
+def _time_column(
+    names: Sequence[str], parsed: dict[str, _Name], label: str, opts: TableOptions
+) -> tuple[str | None, list[str]]:
+    """The time column: the one the option names, else the first whose name says time (a
+    warning if there are several), else None; and the warnings of the choice."""
+    if opts.time_column is not None:
+        return _find(names, opts.time_column, label, COLUMN_OPTION["time"]), []
+    times = [n for n in names if parsed[n].kind == "time"]
+    time = times[0] if times else None
+    if len(times) > 1:
+        return time, [
+            f"several time columns ({found_names(times)}); used {time!r}; pass "
+            "--time-column NAME to choose"
+        ]
+    return time, []
+
+
+def _family(
+    names: Sequence[str], parsed: dict[str, _Name], sensor: Sensor
+) -> tuple[tuple[str, ...] | None, tuple[str, ...], list[str], list[str]]:
+    """The columns of a sensor that the names say, when no option names them.
+
+    The first family of three axes (``gx, gy, gz``; ``wx, wy, wz``...) in the order of the
+    names, else the family of the most axes (a one- or two-axis log).  Returns its columns
+    (None: the names hold none), which axis each is, the other incomplete families (each as
+    ``"wx, wy"``, to warn about) and the warnings of the choice (several complete families).
+    """
+    families: dict[str, dict[str, str]] = {}
+    for n in names:
+        if parsed[n].kind == sensor:
+            families.setdefault(parsed[n].stem, {}).setdefault(parsed[n].axis, n)
+    complete = [tuple(f[a] for a in AXES) for f in families.values() if len(f) == 3]
+    partial = [f for f in families.values() if len(f) < 3]
+    axes: tuple[str, ...] = AXES
+    if not complete and partial:
+        # No family of three axes: the one of the most axes is the sensor (a one- or
+        # two-axis log); the others are ignored, as beside a complete family.
+        best = max(partial, key=len)
+        partial.remove(best)
+        axes = tuple(a for a in AXES if a in best)
+        complete = [tuple(best[a] for a in axes)]
+    incomplete = [", ".join(f.values()) for f in partial]
+    if not complete:
+        return None, axes, incomplete, []
+    chosen = complete[0]
+    if len(complete) == 1:
+        return chosen, axes, incomplete, []
+    others = "; ".join(", ".join(c) for c in complete[1:])
+    return (
+        chosen,
+        axes,
+        incomplete,
+        [
+            f"several {sensor} column families; used {', '.join(chosen)} and not "
+            f"{others}; pass {COLUMN_OPTION[sensor]} to choose"
+        ],
+    )
+
+
+def _declared_unit(
+    chosen: tuple[str, ...], sensor: Sensor, label: str, option_unit: str | None
+) -> str | None:
+    """The unit that the names of a sensor's columns declare (None: none; the least in sort
+    order of those that are spelled apart but equal), given the unit option, if any.
+
+    Raises
+    ------
+    LogError
+        If a name declares a unit imuchar does not read and no option says it, or if the
+        columns declare units of different scales.
+    """
+    declared = [_column_unit(c, sensor, label, option_unit) for c in chosen]
+    units = {u for u in declared if u is not None}
+    if len({sensor_unit_scale(u, sensor) for u in units}) > 1:
+        raise LogError(
+            f"{label}: the {sensor} columns {', '.join(chosen)} have different units "
+            f"({', '.join(sorted(units))}); rename them or convert the file"
+        )
+    return min(units) if units else None
+
+
+def _check_sensors(
+    gyro: Channels | None,
+    accel: Channels | None,
+    names: Sequence[str],
+    incomplete: list[str],
+    label: str,
+) -> None:
+    """Refuse a column chosen for both sensors, and a table where neither was found (the
+    message lists the ``names`` and the ``incomplete`` families)."""
     shared = set(gyro.columns) & set(accel.columns) if gyro and accel else set()
     if shared:
         raise InputError(
             f"{label}: the column {sorted(shared)[0]!r} is named for both the gyro and the "
             "accelerometer; give --gyro-columns and --accel-columns different columns"
         )
-    if sensors["gyro"] is None and sensors["accel"] is None:
+    if gyro is None and accel is None:
         found = f" (incomplete: {'; '.join(incomplete)})" if incomplete else ""
         raise LogError(
             f"{label}: no gyro or accelerometer columns{found} among {found_names(names)}; "
             f"pass {COLUMN_OPTION['gyro']} and/or {COLUMN_OPTION['accel']}"
         )
-    if incomplete:
-        warnings.append(f"ignored incomplete axis columns: {'; '.join(incomplete)}")
-    return Selection(time, time_unit, sensors["gyro"], sensors["accel"], tuple(warnings))
 
 
 def _axes_of(chosen: tuple[str, ...], sensor: Sensor, parsed: dict[str, _Name]) -> tuple[str, ...]:
