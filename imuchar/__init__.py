@@ -1,6 +1,6 @@
 """imuchar: characterise inertial sensors from recorded data.
 
-The front door.  Names are loaded on first use so that ``imuchar --help`` stays fast.
+The front door.  Names are loaded on first use so that the CLI's help stays fast.
 """
 
 from __future__ import annotations

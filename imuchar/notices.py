@@ -107,8 +107,9 @@ def notice(code: str, template: str, /, *, channel: str | None = None, **fields:
     return Notice(template, fields, code, channel)
 
 
-def prefixed(prefix: str, message: Message | str) -> Message:
-    """``message`` with ``prefix`` and ": " before it (``log.mcap: ...``)."""
+def prefixed(prefix: str | Option, message: Message | str) -> Message:
+    """``message`` with ``prefix`` and ": " before it (``log.mcap: ...``; an option is
+    spelled as the edge says)."""
     if isinstance(message, str):
         return say("{prefix}: {text}", prefix=prefix, text=message)
     template = "{_prefix}: " + message.template

@@ -66,7 +66,7 @@ class Timing:
     gaps : tuple of Gap
         Gaps longer than a few nominal periods.
     rate_from : {"timestamps", "option"}
-        Whether the rate came from the time stamps or from ``--rate``.
+        Whether the rate came from the time stamps or was given (``rate_hz``).
     """
 
     rate_hz: float

@@ -1,6 +1,6 @@
 """Allan deviation and its relatives (NIST SP 1065), with confidence intervals.
 
-Names are loaded on first use: the CLI imports :mod:`imuchar.allan.names` for its ``--help``
+Names are loaded on first use: the CLI imports :mod:`imuchar.allan.names` for its help
 without paying for numpy and scipy.
 """
 

@@ -1,4 +1,4 @@
-"""Names of the estimators, importable without numpy (the CLI's ``--help`` uses them)."""
+"""Names of the estimators, importable without numpy (the CLI's help uses them)."""
 
 from __future__ import annotations
 

@@ -170,7 +170,7 @@ def _spec(
         )
     base = load_spec(spec_file) if spec_file else get_preset(preset) if preset else None
     texts = {(s, t): v for o, s, t, _ in FIGURES if (v := figures[o]) is not None}
-    names = {(s, t): o for o, s, t, _ in FIGURES}
+    names = {(s, t): _dest(o).removeprefix("fig_") for o, s, t, _ in FIGURES}
     values = parse_datasheet(texts, names)  # type: ignore[arg-type]
     white = None
     if from_psd is not None:
@@ -186,7 +186,7 @@ def _spec(
                 ) from exc
             raise click.BadParameter(text(exc.message), param_hint="--from-psd") from exc
         if (white.sensor, "N") in values:
-            option = names[(white.sensor, "N")]
+            option = "--" + names[(white.sensor, "N")].replace("_", "-")
             raise click.UsageError(
                 f"--from-psd {from_psd} and {option} both give the {white.sensor} N; give one"
             )

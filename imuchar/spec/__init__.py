@@ -2,7 +2,7 @@
 
 An :class:`~imuchar.spec.model.ImuSpec` holds the IEEE 952 terms of a gyro and an
 accelerometer in SI units; it comes from a preset, from the command line (quantities parsed
-with pint), or from a JSON file written by ``imuchar allan --json`` or ``imuchar spec --json``.
+with pint), or from the JSON file of ``imuchar allan`` or ``imuchar spec``.
 
 - ``model``: the records; ``quantities``: text with units to SI (pint); ``presets``;
   ``files``: ``imuchar.spec/1`` and ``imuchar.allan/1`` documents.

@@ -6,6 +6,7 @@ from collections.abc import Mapping
 from typing import Literal
 
 from imuchar.errors import InputError
+from imuchar.notices import Option, prefixed
 from imuchar.records import SENSORS, Sensor
 from imuchar.spec.conversions import b_from_floor
 from imuchar.spec.model import ImuSpec, SensorSpec, SpecTerm
@@ -28,7 +29,8 @@ def parse_datasheet(
         ``(sensor, term) -> "0.2 deg/sqrt(h)"``; a ``"floor"`` is the bias stability (the
         Allan floor), turned into the IEEE coefficient ``B = floor / 0.664``.
     names : mapping, optional
-        The option each figure came from, to start its error message (``--arw``).
+        The keyword of the option each figure came from, to start its error message
+        (``arw``; the CLI spells it as its flag).
 
     Returns
     -------
@@ -38,7 +40,7 @@ def parse_datasheet(
     Raises
     ------
     InputError
-        If a figure is not a quantity of the right dimension, e.g. "--arw: 0.2 deg/h is a
+        If a figure is not a quantity of the right dimension, e.g. "arw: 0.2 deg/h is a
         rate; an ARW needs angle/sqrt(time), e.g. 0.2 deg/sqrt(h)".
     """
     out: dict[tuple[Sensor, SpecTerm], float] = {}
@@ -50,7 +52,7 @@ def parse_datasheet(
             name = (names or {}).get((sensor, term))
             if name is None:
                 raise
-            raise InputError(f"{name}: {exc}") from exc
+            raise InputError(prefixed(Option(name), exc.message)) from exc
         if term == "floor":
             out[(sensor, "B")] = b_from_floor(value)
         else:

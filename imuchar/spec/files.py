@@ -7,7 +7,7 @@
              "floor": ..., "floor_tau_s": ...},
      "accel": {...}, "upper_bounds": {"gyro": ["K"], "accel": []}, "notes": [...]}
 
-SI units, ``null`` for unknown; the terms mean what they mean in ``imuchar allan --json``:
+SI units, ``null`` for unknown; the terms mean what they mean in an ``imuchar.allan/1`` document:
 ``floor`` and ``floor_tau_s`` are the Allan floor measured on the curve of the axis ``B`` came
 from, and its tau (not ``0.664 B``).
 """
@@ -169,7 +169,7 @@ def _bound(channel: dict[str, Any], term: str) -> Any:
 
 
 def load_spec(path: str | Path) -> ImuSpec:
-    """A spec from a JSON file of ``imuchar spec --json`` or ``imuchar allan --json``.
+    """A spec from an ``imuchar.spec/1`` or ``imuchar.allan/1`` JSON file.
 
     Raises
     ------
@@ -187,8 +187,7 @@ def load_spec(path: str | Path) -> ImuSpec:
         doc = json.loads(text)
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise InputError(
-            f"{name}: not JSON ({exc}); give the file that imuchar spec --json or "
-            "imuchar allan --json wrote"
+            f"{name}: not JSON ({exc}); give the JSON file that imuchar spec or imuchar allan wrote"
         ) from exc
     schema = doc.get("schema") if isinstance(doc, dict) else None
     if schema == SCHEMA:
@@ -196,6 +195,6 @@ def load_spec(path: str | Path) -> ImuSpec:
     if schema == ALLAN_SCHEMA:
         return _from_allan(name, doc)
     raise InputError(
-        f"{name}: schema {schema!r} is neither {SCHEMA} nor {ALLAN_SCHEMA}; give the file that "
-        "imuchar spec --json or imuchar allan --json wrote"
+        f"{name}: schema {schema!r} is neither {SCHEMA} nor {ALLAN_SCHEMA}; give the JSON file "
+        "that imuchar spec or imuchar allan wrote"
     )

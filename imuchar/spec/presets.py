@@ -9,7 +9,7 @@ worst axis, as Kalibr's imu.yaml does.
 
 from __future__ import annotations
 
-from imuchar.errors import InputError
+from imuchar.errors import OptionError
 from imuchar.spec.model import FLICKER_FLOOR, ImuSpec, SensorSpec
 from imuchar.units import DEG, HOUR, SQRT_HOUR
 
@@ -90,6 +90,4 @@ def get_preset(name: str) -> ImuSpec:
             return PRESETS[preset]
     if key in ALIASES:
         return PRESETS[ALIASES[key]]
-    raise InputError(
-        f"no preset {name!r}; the presets are {', '.join(PRESETS)} (imuchar spec --list-presets)"
-    )
+    raise OptionError("preset", name, "no such preset", tuple(PRESETS))

@@ -165,33 +165,36 @@ def test_a_failed_write_leaves_no_partial_file(
 
 
 @pytest.mark.parametrize(
-    ("args", "words"),
+    ("args", "code", "words"),
     [
-        (["--tilt", "1 deg", "--duration", "-5"], "--duration -5: a duration cannot be negative"),
-        (["--tilt", "1 deg", "--duration", "0"], "a duration must be > 0"),
-        (["--tilt", "1 deg", "--duration", "5 parsecs"], "--duration: '5 parsecs' is not a"),
-        (["--spec", "{tmp}/wrong.json"], "neither imuchar.spec/1 nor imuchar.allan/1"),
-        (["--spec", "{tmp}/missing.json"], "no such file"),
-        (["--arw", "0.2 deg/h"], "--arw: 0.2 deg/h is a rate; an ARW needs angle/sqrt(time)"),
-        (["--vrw", "3 m"], "--vrw: 3 m is a length"),
-        (["--tilt", "5 m/s"], "--tilt: 5 m/s is a velocity; an angle needs angle"),
-        (["--arw", "0.2"], "has no unit"),
-        (["--preset", "MTx", "--spec", "{tmp}/wrong.json"], "not both"),
-        (["--preset", "nope"], "no preset 'nope'"),
-        ([], "no error source in command line"),
-        (["--tilt", "1 deg", "--runs", "5"], "runs 5"),
-        (["--tilt", "1 deg", "--latitude", "100"], "latitude 100.0 deg"),
-        (["--tilt", "1 deg", "--rate", "0"], "rate 0.0 Hz"),
-        (["--tilt", "1 deg", "--floor-tau", "-3"], "--floor-tau -3"),
-        (["--tilt", "1 deg", "--plot", "{tmp}/a.jpg"], "unknown format .jpg"),
-        (["--tilt", "1 deg", "--json", "{tmp}/no/such/a.json"], "does not exist"),
-        (["--tilt", "1 deg", "--csv", "{tmp}"], "it is a folder"),
+        (["--tilt", "1 deg", "--duration", "-5"], 2,
+         "'--duration': -5: a duration cannot be negative"),
+        (["--tilt", "1 deg", "--duration", "0"], 2, "--duration 0: a duration must be > 0"),
+        (["--tilt", "1 deg", "--duration", "5 parsecs"], 2, "'--duration': '5 parsecs' is not a"),
+        (["--spec", "{tmp}/wrong.json"], 1, "neither imuchar.spec/1 nor imuchar.allan/1"),
+        (["--spec", "{tmp}/missing.json"], 1, "no such file"),
+        (["--arw", "0.2 deg/h"], 2, "'--arw': 0.2 deg/h is a rate; an ARW needs angle/sqrt(time)"),
+        (["--vrw", "3 m"], 2, "'--vrw': 3 m is a length"),
+        (["--tilt", "5 m/s"], 2, "'--tilt': 5 m/s is a velocity; an angle needs angle"),
+        (["--arw", "0.2"], 2, "has no unit"),
+        (["--preset", "MTx", "--spec", "{tmp}/wrong.json"], 2, "not both"),
+        (["--preset", "nope"], 2, "--preset nope: no such preset (one of GG5300"),
+        ([], 1, "no error source in command line"),
+        (["--tilt", "1 deg", "--runs", "5"], 2, "--runs 5"),
+        (["--tilt", "1 deg", "--latitude", "100"], 2, "--latitude 100"),
+        (["--tilt", "1 deg", "--rate", "0"], 2, "--rate 0"),
+        (["--tilt", "1 deg", "--floor-tau", "-3"], 2, "'--floor-tau': -3"),
+        (["--tilt", "1 deg", "--plot", "{tmp}/a.jpg"], 1, "unknown format .jpg"),
+        (["--tilt", "1 deg", "--json", "{tmp}/no/such/a.json"], 1, "does not exist"),
+        (["--tilt", "1 deg", "--csv", "{tmp}"], 1, "it is a folder"),
     ],
-)
-def test_bad_input_is_one_line_and_exit_1(tmp_path: Path, args: list[str], words: str) -> None:
+)  # fmt: skip
+def test_bad_input_is_one_line_and_exit_1_or_2_for_usage(
+    tmp_path: Path, args: list[str], code: int, words: str
+) -> None:
     (tmp_path / "wrong.json").write_text('{"schema": "imuchar.truth/1"}', encoding="utf-8")
     result = _run(*[a.format(tmp=tmp_path) for a in args])
-    assert result.exit_code == 1, result.output
+    assert result.exit_code == code, result.output
     lines = result.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("imuchar: error: "), result.stderr
     assert words in lines[0]

@@ -324,28 +324,31 @@ def test_from_psd_log_gives_plateau_and_allan_n(allan_outputs: tuple[Path, Path,
 
 
 @pytest.mark.parametrize(
-    ("args", "message"),
+    ("args", "status", "message"),
     [
-        (["--arw", "0.2 deg/h"],
-         "--arw: 0.2 deg/h is a rate; an ARW needs angle/sqrt(time), e.g. 0.2 deg/sqrt(h)"),
-        (["--vrw", "20 ug"], "--vrw: 20 ug is an acceleration; a VRW needs"),
-        (["--bias-instability", "0.2 deg/sqrt(h)"], "is an angle random walk"),
-        (["--from-psd", "0.2 deg/h"], "0.2 deg/h is a rate; a white-noise figure needs a PSD"),
-        (["--from-psd", "nosuch.csv"], "--from-psd nosuch.csv: no such log file"),
-        (["--from-psd", "0.2 deg/sqrt(h)", "--one-sided"], "has no sides"),
-        (["--from-psd", "0.2 deg/sqrt(h)", "--arw", "0.1 deg/sqrt(h)"], "both give the gyro N"),
-        (["--one-sided", "--arw", "0.1 deg/sqrt(h)"], "give --from-psd too"),
-        (["--preset", "MTx", "{tmp}/x.json"], "not both"),
-        (["--preset", "ADIS"], "no preset 'ADIS'"),
-        (["{tmp}/missing.json"], "no such file"),
-        ([], "nothing to show"),
-        (["--arw", "0.1 deg/sqrt(h)", "--topic", "/imu"], "--topic applies to a log"),
-        (["--arw", "0.1 deg/sqrt(h)", "--json", "{tmp}/no/dir/s.json"], "does not exist"),
+        (["--arw", "0.2 deg/h"], 2,
+         "'--arw': 0.2 deg/h is a rate; an ARW needs angle/sqrt(time), e.g. 0.2 deg/sqrt(h)"),
+        (["--vrw", "20 ug"], 2, "'--vrw': 20 ug is an acceleration; a VRW needs"),
+        (["--bias-instability", "0.2 deg/sqrt(h)"], 2, "is an angle random walk"),
+        (["--from-psd", "0.2 deg/h"], 2, "0.2 deg/h is a rate; a white-noise figure needs a PSD"),
+        (["--from-psd", "nosuch.csv"], 2, "--from-psd: nosuch.csv: no such log file"),
+        (["--from-psd", "0.2 deg/sqrt(h)", "--one-sided"], 2, "has no sides"),
+        (["--from-psd", "0.2 deg/sqrt(h)", "--arw", "0.1 deg/sqrt(h)"], 2,
+         "both give the gyro N"),
+        (["--one-sided", "--arw", "0.1 deg/sqrt(h)"], 2, "give --from-psd too"),
+        (["--preset", "MTx", "{tmp}/x.json"], 2, "not both"),
+        (["--preset", "ADIS"], 2, "--preset ADIS: no such preset (one of GG5300"),
+        (["{tmp}/missing.json"], 1, "no such file"),
+        ([], 2, "nothing to show"),
+        (["--arw", "0.1 deg/sqrt(h)", "--topic", "/imu"], 2, "--topic applies to a log"),
+        (["--arw", "0.1 deg/sqrt(h)", "--json", "{tmp}/no/dir/s.json"], 1, "does not exist"),
     ],
 )  # fmt: skip
-def test_bad_input_is_one_line_and_exit_1(args: list[str], message: str, tmp_path: Path) -> None:
+def test_bad_input_is_one_line_and_exit_1_or_2_for_usage(
+    args: list[str], status: int, message: str, tmp_path: Path
+) -> None:
     code, out, err = run("spec", *[a.format(tmp=tmp_path) for a in args])
-    assert code == 1
+    assert code == status, err
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("imuchar: error: "), err
     assert message in lines[0]
@@ -357,7 +360,7 @@ def test_from_psd_log_refuses_spec_options(
 ) -> None:
     log = allan_outputs[0].parent / "still.parquet"
     code, _, err = run("spec", "--from-psd", str(log), "--json", str(tmp_path / "s.json"))
-    assert code == 1 and "--json does not apply to it" in err
+    assert code == 2 and "--json does not apply to it" in err
 
 
 def test_over_without_a_bias_instability_warns() -> None:

@@ -55,9 +55,9 @@ def test_spec_kalibr_yaml_needs_all_four_and_a_rate() -> None:
     text = spec_kalibr_yaml(spec)
     assert float(_values(text)["gyroscope_random_walk"]) == 1e-6
     assert "gyroscope_random_walk: rad/s^2/sqrt(Hz), from preset X; not resolved" in text
-    with pytest.raises(InputError, match=r"preset MTx has no gyro K, accel K.*--rrw"):
+    with pytest.raises(InputError, match=r"preset MTx has no gyro K, accel K.*give rrw .*kalibr"):
         spec_kalibr_yaml(get_preset("MTx"))
-    with pytest.raises(InputError, match=r"no sampling rate.*--rate"):
+    with pytest.raises(InputError, match=r"no sampling rate.*rate_hz=HZ"):
         spec_kalibr_yaml(ImuSpec(spec.gyro, spec.accel, rate_hz=None))
 
 
