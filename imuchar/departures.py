@@ -9,7 +9,7 @@ against (:mod:`imuchar.psd`).
 
 The spectrum is that of at most :data:`SPECTRUM_SAMPLES` samples of the channel (the first
 ones of its longest stretch without a gap or a move), so its cost does not grow with the
-record: about 3 ms a channel.
+record.
 """
 
 from __future__ import annotations

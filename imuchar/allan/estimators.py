@@ -150,9 +150,9 @@ def _sweep_sq_second(x: FloatArray, m_values: list[int]) -> list[float]:
     """:func:`_sum_sq_second` for every factor at once (count N - 2m each), blocks outermost.
 
     Each block of ``x`` is then read once for all the factors while it is in cache, and
-    octave factors share their windows (x[i + 2m] is the next factor's x[i + m']): on 1.44e7
-    points and 23 octave factors the sweep took 0.52-0.61 s against 0.68-0.73 s factor by
-    factor.  The sums are the same terms added in the same order, so bit-identical.
+    octave factors share their windows (x[i + 2m] is the next factor's x[i + m']; the saving
+    is in bench/README.md).  The sums are the same terms added in the same order, so
+    bit-identical.
     """
     n = x.size
     counts = [n - 2 * m for m in m_values]

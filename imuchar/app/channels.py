@@ -2,10 +2,8 @@
 
 :func:`analyse_log` is :func:`imuchar.analysis.analyse_log` with its channels run in up to
 ``processes`` processes (:mod:`imuchar.app.forked`: Linux, no other thread running; elsewhere
-one after the other).  The results do not depend on it.  An hour at 200 Hz on the 2-core
-test machine took 0.18-0.20 s with 2 against 0.25-0.32 s with 1 (bench/README.md); threads
-were measured slower than one process (the many small steps of the fit and intervals share
-the GIL).
+one after the other).  The results do not depend on it.  Why processes and not threads,
+and what they save, is measured in bench/README.md.
 """
 
 from __future__ import annotations

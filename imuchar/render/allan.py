@@ -159,7 +159,7 @@ def _fit_json(ch: ChannelAnalysis) -> dict[str, Any]:
     return out
 
 
-def to_json(analysis: LogAnalysis, names: OptionNames = python_names) -> dict[str, Any]:
+def to_json(analysis: LogAnalysis, names: OptionNames = python_names) -> dict[str, object]:
     """The ``imuchar.allan/1`` document of an analysis (SI throughout, ``null`` = not resolved);
     ``names`` spells the options the warnings name."""
     log = analysis.log

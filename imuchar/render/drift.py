@@ -145,7 +145,7 @@ def _floats(values: Any) -> list[float | None]:
     return [None if not math.isfinite(v) else float(v) for v in np.asarray(values).tolist()]
 
 
-def to_json(prediction: DriftPrediction) -> dict[str, Any]:
+def to_json(prediction: DriftPrediction) -> dict[str, object]:
     """The ``imuchar.drift/1`` document (module docstring)."""
     p = prediction
     return {

@@ -69,7 +69,7 @@ def format_spectra(spectra: LogSpectra) -> str:
     return "\n".join(out) + "\n"
 
 
-def spectra_json(spectra: LogSpectra, names: OptionNames = python_names) -> dict[str, Any]:
+def spectra_json(spectra: LogSpectra, names: OptionNames = python_names) -> dict[str, object]:
     """The ``imuchar.psd/1`` document: SI, one-sided PSDs, plateaus, N from both methods;
     ``names`` spells the options the warnings name."""
     log = spectra.log

@@ -31,7 +31,7 @@ def _num(value: float | None) -> float | None:
     return None if value is None or not math.isfinite(value) else float(value)
 
 
-def spec_to_json(spec: ImuSpec) -> dict[str, Any]:
+def spec_to_json(spec: ImuSpec) -> dict[str, object]:
     """The ``imuchar.spec/1`` document of a spec."""
     doc: dict[str, Any] = {"schema": SCHEMA, "rate_hz": spec.rate_hz, "source": spec.source}
     for sensor in SENSORS:
