@@ -7,7 +7,6 @@ Topic choice, time stamps and the checks on them live here, shared by every cont
 
 from __future__ import annotations
 
-import functools
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -31,7 +30,7 @@ from imuchar.io.messages import (
     TopicInfo,
 )
 from imuchar.io.scales import require_scale, require_sensor_unit
-from imuchar.io.timing import analyse_time_ns, timing_warnings
+from imuchar.io.timing import TimeAnalysis, analyse_time_ns, timing_warnings
 from imuchar.records import SENSORS, ImuLog, LogSource, Sensor, SensorSeries
 
 TimeSource = Literal["header", "log"]
@@ -205,7 +204,6 @@ def _fill(
     """Decode every batch of ``container`` into ``store``."""
     from imuchar.io.decode import decode
 
-    md5_of = getattr(container, "md5", None)  # ROS 1 bags know each connection's MD5 sum
     for batch in container.batches(list(infos), log_times=log_times):
         w = infos[batch.topic]
         decoded = decode(
@@ -213,7 +211,7 @@ def _fill(
             w.topic.msgtype,
             w.topic.encoding,
             w.topic.definition,
-            md5=md5_of(batch.topic) if callable(md5_of) else None,
+            md5=container.md5(batch.topic),
             start_index=store[batch.topic].size,
             source=container.path,
         )
@@ -244,11 +242,9 @@ def _parts(
         raise InputError(f"parts must be a whole number, at least 1; got {count!r}")
     fewest = min(w.topic.count for w in wanted)  # -1 where the index does not say
     n = min(count, fewest // max(1, parts.runner.MIN_SAMPLES))
-    split = getattr(container, "split", None)
-    if n < 2 or split is None:
+    if n < 2:
         return (container,)
-    cut: tuple[Container, ...] = split(n, [w.topic.topic for w in wanted])
-    return cut
+    return container.split(n, [w.topic.topic for w in wanted])
 
 
 _Filled = dict[str, tuple[int, bool, bool]]  # topic: messages, grown, log times let go
@@ -383,40 +379,30 @@ def read_container(
         See :func:`choose_topics`; undecodable messages; no messages on a topic; time that
         never advances; NaN or Inf samples.
     """
-    read = functools.partial(
-        _read_container, container, topic=topic, gyro_topic=gyro_topic,
-        accel_topic=accel_topic, time=time, progress=progress, gyro_unit=gyro_unit,
-        accel_unit=accel_unit, sensor=sensor, parts=parts,
-        scales=_scales(container.path, gyro_unit, accel_unit, gyro_scale, accel_scale),
-    )  # fmt: skip
-    if time == "header" and container.skips_log_times:
-        try:  # without the log times, which only a log whose header stamps are all zero needs
-            return read(log_times=False)
-        except _NeedLogTimes:
-            container.warnings.clear()  # the second read says it all again
-    return read(log_times=True)
+    scales = _scales(container.path, gyro_unit, accel_unit, gyro_scale, accel_scale)
+    wanted = _wanted(container, topic, gyro_topic, accel_topic, time, sensor)
+    # A container whose log times cost a read of their own (skips_log_times) is read without
+    # them: only a topic whose header stamps are all zero needs them, and then the file is
+    # read a second time, with them.
+    log_times = not (time == "header" and container.skips_log_times)
+    store = _read(container, wanted, time, log_times, progress, parts)
+    if not log_times and _needs_log_times(wanted, store):
+        del store  # its arrays go before the second read makes its own
+        container.warnings.clear()  # the second read says it all again
+        store = _read(container, wanted, time, True, progress, parts)
+    return _log(container, wanted, store, time, scales)
 
 
-class _NeedLogTimes(Exception):
-    """A topic's header stamps are all zero, and the read left its log times out."""
-
-
-def _read_container(
+def _wanted(
     container: Container,
-    *,
     topic: str | None,
     gyro_topic: str | None,
     accel_topic: str | None,
     time: TimeSource,
-    progress: ProgressFactory | None,
-    gyro_unit: str | None,
-    accel_unit: str | None,
     sensor: Sensor | None,
-    parts: Parts | None,
-    log_times: bool,
-    scales: dict[Sensor, float] | None = None,
-) -> ImuLog:
-    """:func:`read_container`; ``log_times=False`` asks the container to leave them out."""
+) -> tuple[_Wanted, ...]:
+    """The topics to read and the sensors each gives (:func:`choose_topics`, narrowed to
+    ``sensor``), once the options are checked and the memory is known to suffice."""
     path = container.path
     if time not in ("header", "log"):
         raise InputError(f"unknown time source {time!r}; use header or log")
@@ -429,128 +415,213 @@ def _read_container(
         wanted = tuple(_Wanted(w.topic, (sensor,)) for w in wanted if sensor in w.sensors)
         if not wanted:
             raise InputError(f"{path}: the chosen topics give no {sensor} samples")
-    infos = {w.topic.topic: w for w in wanted}
     counts = [w.topic.count for w in wanted]
     if min(counts) >= 0:  # the index gives every count
         axes = sum(3 * len(w.sensors) for w in wanted)
         check_memory(path, max(counts), axes, one_sensor=sensor is not None)
+    return wanted
+
+
+def _read(
+    container: Container,
+    wanted: tuple[_Wanted, ...],
+    time: TimeSource,
+    log_times: bool,
+    progress: ProgressFactory | None,
+    parts: Parts | None,
+) -> dict[str, _Growing]:
+    """The messages of the ``wanted`` topics, decoded into one store each (in parts at once
+    where ``parts`` and the container allow); ``log_times=False`` asks the container to leave
+    them out.  Ctrl-C, or an error that a library made of it, is a :class:`ReadInterrupted`."""
+    infos = {w.topic.topic: w for w in wanted}
     store = {name: _Growing(w.topic.count, len(w.sensors), time) for name, w in infos.items()}
     cut = _parts(container, parts, wanted)
     advance = _Progress(container, progress)
-    watch = watch_interrupts()
-    interrupted = watch.__enter__()
-    try:
-        if len(cut) == 1 or parts is None:
-            _fill(container, infos, store, log_times, advance)
-        else:
-            _fill_in_parts(
-                container, cut, infos, store, time, log_times, advance, interrupted,
-                parts.runner,
-            )  # fmt: skip
-        if interrupted():  # a library turned Ctrl-C into an error of its own, then a warning
-            raise KeyboardInterrupt
-    except (KeyboardInterrupt, Exception) as exc:
-        if isinstance(exc, ReadInterrupted) or not (
-            isinstance(exc, KeyboardInterrupt) or interrupted()
-        ):
-            raise
-        done = sum(g.size for g in store.values())
-        if min(counts) > 0:
-            raise ReadInterrupted(path, done, sum(counts), "messages") from exc
-        raise ReadInterrupted(path, advance.position, container.size_bytes, "bytes") from exc
-    finally:
-        watch.__exit__(None, None, None)
+    with watch_interrupts() as interrupted:
+        try:
+            if len(cut) == 1 or parts is None:
+                _fill(container, infos, store, log_times, advance)
+            else:
+                _fill_in_parts(
+                    container, cut, infos, store, time, log_times, advance, interrupted,
+                    parts.runner,
+                )  # fmt: skip
+            if interrupted():  # a library turned Ctrl-C into an error of its own, then a warning
+                raise KeyboardInterrupt
+        except (KeyboardInterrupt, Exception) as exc:
+            if isinstance(exc, ReadInterrupted) or not (
+                isinstance(exc, KeyboardInterrupt) or interrupted()
+            ):
+                raise
+            raise _how_far(container, wanted, store, advance) from exc
     advance(container.size_bytes)
-    warnings = list(container.warnings)  # the parts' are empty: see _fill_in_parts
+    return store
+
+
+def _how_far(
+    container: Container,
+    wanted: tuple[_Wanted, ...],
+    store: dict[str, _Growing],
+    advance: _Progress,
+) -> ReadInterrupted:
+    """The interruption of a read: messages read of those the index counts, else bytes."""
+    counts = [w.topic.count for w in wanted]
+    if min(counts) > 0:
+        done = sum(g.size for g in store.values())
+        return ReadInterrupted(container.path, done, sum(counts), "messages")
+    return ReadInterrupted(container.path, advance.position, container.size_bytes, "bytes")
+
+
+def _needs_log_times(wanted: tuple[_Wanted, ...], store: dict[str, _Growing]) -> bool:
+    """Whether a topic's stamps are to be its log times (its header stamps are all zero), so
+    that a read that left the log times out is to be done again; a topic with fewer than two
+    messages, met first, is refused before its stamps count."""
+    for w in wanted:
+        got = store[w.topic.topic]
+        if got.size < 2:
+            return False
+        if not _header_usable(got):
+            return True
+    return False
+
+
+def _log(
+    container: Container,
+    wanted: tuple[_Wanted, ...],
+    store: dict[str, _Growing],
+    time: TimeSource,
+    scales: dict[Sensor, float],
+) -> ImuLog:
+    """The ImuLog of the stores of a read: each topic's samples checked, their time analysed,
+    and the readers' warnings with those of the checks."""
+    path = container.path
+    warnings = list(container.warnings)  # the parts' are empty: _fill_in_parts
     series: dict[Sensor, SensorSeries] = {}
-    time_source: str = time
-    for name, w in infos.items():
-        got = store[name]
-        if got.size == 0:
-            raise LogError(f"{path}: topic {name} has no messages; record the IMU, or choose "
-                           "another topic with --topic")  # fmt: skip
-        if got.size == 1:
-            raise LogError(f"{path}: topic {name} has a single message; an analysis needs many "
-                           "(minutes of them): record for longer")  # fmt: skip
-        header, log = got.stamp, got.log
-        got.stamp = got.log = None  # the arrays not used below are let go
-        if header is not None and (log is None or np.any(header[: got.size])):
-            stamps = header[: got.size]
-        else:
-            assert log is not None  # kept until a non-zero header stamp, or for --time log
-            if not log_times:
-                raise _NeedLogTimes
-            if header is not None:
-                warnings.append(f"{name}: every header.stamp is zero; using the log time instead")
-                time_source = "log"
-            stamps = log[: got.size]
-        del header, log
-        vectors = [v[: got.size] for v in got.vectors]
-        # Two plain reductions tell a clean log (NaN fails both comparisons); only a log
-        # that is not clean pays for the per-message masks.
-        clean = all(
-            bool(v.max() <= ABSURD_VALUE) and bool(v.min() >= -ABSURD_VALUE) for v in vectors
-        )
-        bad: npt.NDArray[np.bool_] = np.zeros(0, dtype=np.bool_)
-        absurd: npt.NDArray[np.bool_] = bad
-        if not clean:
-            values = np.hstack(vectors)
-            bad = np.asarray(~np.isfinite(values).all(axis=1))
-            with np.errstate(invalid="ignore"):
-                absurd = (np.abs(values) > ABSURD_VALUE).any(axis=1) & ~bad
-        if bad.any() or absurd.any():
-            n_bad = int(bad.sum()) + int(absurd.sum())
-            if n_bad >= bad.size - 1:
-                raise LogError(
-                    f"{path}: {n_bad} of {bad.size} messages on {name} have NaN, Inf or absurd "
-                    f"(beyond {ABSURD_VALUE:g}) values; nothing is left to analyse: the driver "
-                    "or the log is broken"
-                )
-            if bad.any():
-                warnings.append(
-                    f"{name}: dropped {int(bad.sum())} messages with NaN or Inf values (the "
-                    f"first is message {int(np.argmax(bad))}); they count as missing samples "
-                    "(gaps)"
-                )
-            if absurd.any():
-                k = int(np.argmax(absurd))
-                worst = float(values[k][np.argmax(np.abs(values[k]))])
-                warnings.append(
-                    f"{name}: dropped {int(absurd.sum())} messages with values beyond "
-                    f"{ABSURD_VALUE:g} in size (the first is message {k}, {worst:.3g}): damaged "
-                    "data, no IMU measures that; they count as missing samples (gaps)"
-                )
-            keep = ~(bad | absurd)
-            stamps, vectors = stamps[keep], [v[keep] for v in vectors]
-        if time == "header" and time_source == "header":
-            hint = "try --time log (the receive time)"
-        elif time == "header":  # fell back to the log time above
-            hint = "and every header.stamp is zero: the log holds no usable time"
-        else:
-            hint = "try --time header (the sensor's stamps)"
-        analysis = analyse_time_ns(stamps, label=f"{path}: {name}", hint=hint)
+    time_source: TimeSource = time
+    for w in wanted:
+        name = w.topic.topic
+        stamps, time_source = _stamps(path, name, store[name], time_source, warnings)
+        vectors = [v[: store[name].size] for v in store[name].vectors]
+        stamps, vectors = _drop_bad(path, name, stamps, vectors, warnings)
+        analysis = analyse_time_ns(stamps, label=f"{path}: {name}", hint=_hint(time, time_source))
         warnings.extend(f"{name}: {line}" for line in analysis.notes)
         warnings.extend(f"{name}: {line}" for line in timing_warnings(analysis.timing))
-        for k, sensor in enumerate(w.sensors):
-            data = analysis.take(vectors[k])
-            base = data.base
-            if isinstance(base, np.ndarray) and base.nbytes > data.nbytes:
-                data = data.copy()  # a view of a larger growing array: keep only the samples
-            scale = (scales or {}).get(sensor, 1.0)
-            if scale != 1.0:
-                data *= scale
-            series[sensor] = SensorSeries(
-                sensor=sensor,
-                time_s=analysis.time_s,
-                data=data,
-                timing=analysis.timing,
-                columns=tuple(f"{name}:{f}" for f in _fields(w.topic.msgtype, sensor)),
-            )
+        series.update(_series(w, analysis, vectors, scales))
     topic_text = ", ".join(f"{s}={w.topic.topic}" for w in wanted for s in w.sensors)
     if len(wanted) == 1:
         topic_text = wanted[0].topic.topic
     source = LogSource(path, container.format, topic_text, time_source)
     return ImuLog(source, series.get("gyro"), series.get("accel"), tuple(warnings))
+
+
+def _header_usable(got: _Growing) -> bool:
+    """Whether a topic's stamps are its header stamps: asked for, and not all zero."""
+    return got.stamp is not None and (got.log is None or bool(np.any(got.stamp[: got.size])))
+
+
+def _stamps(
+    path: str, name: str, got: _Growing, time_source: TimeSource, warnings: list[str]
+) -> tuple[npt.NDArray[np.int64], TimeSource]:
+    """The stamps of topic ``name``: its header stamps, or its log times where the header
+    stamps are all zero (a warning, and ``time_source`` becomes ``log``) or were not asked
+    for.  The store lets both arrays go."""
+    if got.size == 0:
+        raise LogError(f"{path}: topic {name} has no messages; record the IMU, or choose "
+                       "another topic with --topic")  # fmt: skip
+    if got.size == 1:
+        raise LogError(f"{path}: topic {name} has a single message; an analysis needs many "
+                       "(minutes of them): record for longer")  # fmt: skip
+    usable, header, log = _header_usable(got), got.stamp, got.log
+    got.stamp = got.log = None  # the arrays not used below are let go
+    if usable:
+        assert header is not None
+        return header[: got.size], time_source
+    assert log is not None  # kept until a non-zero header stamp, or for --time log
+    if header is not None:
+        warnings.append(f"{name}: every header.stamp is zero; using the log time instead")
+        time_source = "log"
+    return log[: got.size], time_source
+
+
+def _drop_bad(
+    path: str,
+    name: str,
+    stamps: npt.NDArray[np.int64],
+    vectors: list[npt.NDArray[np.float64]],
+    warnings: list[str],
+) -> tuple[npt.NDArray[np.int64], list[npt.NDArray[np.float64]]]:
+    """The messages of topic ``name`` without those whose values are NaN, Inf or absurd
+    (each kind a warning); a LogError if nothing, or a single message, is left."""
+    # Two plain reductions tell a clean log (NaN fails both comparisons); only a log
+    # that is not clean pays for the per-message masks.
+    clean = all(bool(v.max() <= ABSURD_VALUE) and bool(v.min() >= -ABSURD_VALUE) for v in vectors)
+    if clean:
+        return stamps, vectors
+    values = np.hstack(vectors)
+    bad = np.asarray(~np.isfinite(values).all(axis=1))
+    with np.errstate(invalid="ignore"):
+        absurd = (np.abs(values) > ABSURD_VALUE).any(axis=1) & ~bad
+    if not (bad.any() or absurd.any()):
+        return stamps, vectors
+    n_bad = int(bad.sum()) + int(absurd.sum())
+    if n_bad >= bad.size - 1:
+        raise LogError(
+            f"{path}: {n_bad} of {bad.size} messages on {name} have NaN, Inf or absurd "
+            f"(beyond {ABSURD_VALUE:g}) values; nothing is left to analyse: the driver "
+            "or the log is broken"
+        )
+    if bad.any():
+        warnings.append(
+            f"{name}: dropped {int(bad.sum())} messages with NaN or Inf values (the "
+            f"first is message {int(np.argmax(bad))}); they count as missing samples "
+            "(gaps)"
+        )
+    if absurd.any():
+        k = int(np.argmax(absurd))
+        worst = float(values[k][np.argmax(np.abs(values[k]))])
+        warnings.append(
+            f"{name}: dropped {int(absurd.sum())} messages with values beyond "
+            f"{ABSURD_VALUE:g} in size (the first is message {k}, {worst:.3g}): damaged "
+            "data, no IMU measures that; they count as missing samples (gaps)"
+        )
+    keep = ~(bad | absurd)
+    return stamps[keep], [v[keep] for v in vectors]
+
+
+def _hint(time: TimeSource, time_source: TimeSource) -> str:
+    """What to try when the stamps of a topic cannot be analysed."""
+    if time == "header" and time_source == "header":
+        return "try --time log (the receive time)"
+    if time == "header":  # fell back to the log time
+        return "and every header.stamp is zero: the log holds no usable time"
+    return "try --time header (the sensor's stamps)"
+
+
+def _series(
+    w: _Wanted,
+    analysis: TimeAnalysis,
+    vectors: list[npt.NDArray[np.float64]],
+    scales: dict[Sensor, float],
+) -> dict[Sensor, SensorSeries]:
+    """The sensors of one topic, on the time axis of ``analysis``, scaled to SI."""
+    name = w.topic.topic
+    series: dict[Sensor, SensorSeries] = {}
+    for k, sensor in enumerate(w.sensors):
+        data = analysis.take(vectors[k])
+        base = data.base
+        if isinstance(base, np.ndarray) and base.nbytes > data.nbytes:
+            data = data.copy()  # a view of a larger growing array: keep only the samples
+        scale = scales.get(sensor, 1.0)
+        if scale != 1.0:
+            data *= scale
+        series[sensor] = SensorSeries(
+            sensor=sensor,
+            time_s=analysis.time_s,
+            data=data,
+            timing=analysis.timing,
+            columns=tuple(f"{name}:{f}" for f in _fields(w.topic.msgtype, sensor)),
+        )
+    return series
 
 
 def open_container(path: str, format: str) -> Container:

@@ -174,6 +174,12 @@ class Container(Protocol):
         """
         ...
 
+    def md5(self, topic: str) -> str | None:
+        """The ROS 1 MD5 sum of the message definition of ``topic``, where the container gives
+        one (a ROS 1 bag's connection header); else None.  :func:`imuchar.io.decode.decode`
+        takes it to tell a standard definition."""
+        ...
+
     def split(self, n: int, topics: Collection[str]) -> tuple[Container, ...]:
         """Up to ``n`` containers of consecutive parts of the file, to read in parallel, each
         with about an equal share of the messages of ``topics``.

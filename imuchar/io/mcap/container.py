@@ -166,6 +166,11 @@ class McapContainer:
                 self._topics = self._topics_from_scan()
         return self._topics
 
+    def md5(self, topic: str) -> str | None:
+        """None: the definitions are the schemas' text (the metadata of a ros1 channel, which
+        may hold an MD5 sum, is not read)."""
+        return None
+
     def batches(self, topics: Collection[str], *, log_times: bool = True) -> Iterator[RawBatch]:
         """Raw messages of ``topics``, in file order, one batch per chunk and topic.
 

@@ -341,6 +341,10 @@ class Ros2BagContainer:
         return McapContainer(self._readable(file))
 
     # -- messages --------------------------------------------------------------------------
+    def md5(self, topic: str) -> str | None:
+        """None: ROS 2 definitions have no MD5 sums."""
+        return None
+
     def split(self, n: int, topics: Collection[str]) -> tuple[Container, ...]:
         """A bag of one MCAP file, uncompressed message by message, as the parts of that file
         (:meth:`imuchar.io.mcap.McapContainer.split`); any other bag (sqlite3, several files,
