@@ -1,11 +1,10 @@
 """Tests of imuchar.allan.chi2: chi-squared quantiles without scipy.special.
 
-Oracles: scipy.special.gammaincinv and gammainc (used here only as oracles) where they are
-accurate; quantiles solved in 32-digit mpmath where scipy's are not (nu >= 1e6 with q <= 1e-6,
+Oracles: scipy.stats.chi2.ppf and scipy.special.gammainc (used here only as oracles) where
+they are accurate; quantiles solved in mpmath where scipy's are not (nu >= 1e5 with q < 3.5e-6,
 where gammaincinv errs by up to 1e-5); closed forms (nu = 2: -2 ln(1 - q); nu = 1: the squared
 normal quantile of statistics.NormalDist; even nu: the finite Poisson sum for Q); printed
-chi-squared tables; the exact rational recurrence of DLMF 8.12.9-8.12.14 for the coefficients
-of Temme's expansion; the zeta series of ln Gamma(1 + a).
+chi-squared tables; and the module's methods against one another where two of them apply.
 """
 
 from __future__ import annotations
@@ -13,7 +12,6 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-from fractions import Fraction
 from pathlib import Path
 from statistics import NormalDist
 
@@ -21,7 +19,7 @@ import numpy as np
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
-from scipy import special
+from scipy import special, stats
 
 from imuchar.allan import chi2
 from imuchar.allan.chi2 import chi2_quantile
@@ -36,22 +34,36 @@ LOW_Q = [1e-10, 1e-7, 1e-4, 1e-2, 0.025, 0.1585, 0.3, 0.5]
 GRID_Q = np.array([*LOW_Q, 0.7, 0.8415, 0.975, 0.99, 1.0 - 1e-4, 1.0 - 1e-7, 1.0 - 1e-10])
 
 
-def scipy_quantile(q: object, nu: object) -> np.ndarray:
-    return np.asarray(2.0 * special.gammaincinv(0.5 * np.asarray(nu), q), dtype=np.float64)
-
-
 def scipy_is_off(q: np.ndarray, nu: np.ndarray) -> np.ndarray:
     """Where scipy 1.17's gammaincinv errs by more than 1e-12 (see test_matches_mpmath...)."""
-    return (nu >= 1e6) & (q <= 1e-6)
+    return (nu >= 1e5) & (q < 3.5e-6)
 
 
-def test_matches_scipy_on_a_dense_grid() -> None:
+def test_matches_scipy_over_the_range_the_callers_use() -> None:
+    """nu from 0.5 to 1e7 (the EDF of a long record's shortest tau), q from 1e-6 to 1 - 1e-6."""
+    nu = np.concatenate(
+        [np.logspace(math.log10(0.5), 7.0, 71), [1, 2, 3, 5, 10, 99.9, 100, 100.1, 199.9, 200.1]]
+    )
+    tail = np.logspace(-6.0, math.log10(0.5), 25)
+    q, nu = np.meshgrid(np.concatenate([tail, 1.0 - tail, [0.6827, 0.95, 0.999]]), nu)
+    ours = chi2_quantile(q, nu)
+    ref = stats.chi2.ppf(q, nu)
+    fine = ~scipy_is_off(q, nu)
+    rel = np.abs(ours[fine] / ref[fine] - 1.0)
+    # The target was 1e-10; 1e-14 is what is measured, scipy's own error up to 1.2e-13.
+    assert rel.max() <= 2e-13, (rel.max(), q[fine][rel.argmax()], nu[fine][rel.argmax()])
+
+
+def test_matches_scipy_on_a_wide_grid() -> None:
     q, nu = np.meshgrid(GRID_Q, GRID_NU, indexing="ij")
     ours = chi2_quantile(q, nu)
-    ref = scipy_quantile(q, nu)
+    ref = 2.0 * special.gammaincinv(0.5 * nu, q)
     normal = (ref >= TINY) & ~scipy_is_off(q, nu)
     rel = np.abs(ours[normal] / ref[normal] - 1.0)
-    assert rel.max() <= 1e-12, (rel.max(), q[normal][rel.argmax()], nu[normal][rel.argmax()])
+    # Below nu = 0.5 the rounding of math.lgamma and of 1 - P come to 1e-12 (and scipy's
+    # error to 3.5e-13 at nu = 3e-3).
+    bound = np.where(nu[normal] >= 0.5, 2e-13, 3e-12)
+    assert np.all(rel <= bound), (rel.max(), q[normal][rel.argmax()], nu[normal][rel.argmax()])
     # Quantiles below the smallest normal float (tiny nu, q not close to 1): within 1e-12 of
     # that number, and 0 where scipy's is 0.
     below = ref < TINY
@@ -60,32 +72,58 @@ def test_matches_scipy_on_a_dense_grid() -> None:
 
 
 def test_grid_covers_every_method() -> None:
-    """The grid above reaches Temme's expansion, the small-a form, the series and the fraction."""
+    """The grids above reach the series, the continued fraction and the quadrature."""
     seen: set[str] = set()
-    original = chi2._refine
+    names = ("_series", "_continued_fraction", "_quadrature")
+    originals = {name: getattr(chi2, name) for name in names}
 
-    def spy(evaluate, *args):  # type: ignore[no-untyped-def]
-        seen.add(evaluate.__qualname__.split(".")[0])
-        return original(evaluate, *args)
+    def spy(name: str):  # type: ignore[no-untyped-def]
+        def method(*args):  # type: ignore[no-untyped-def]
+            seen.add(name)
+            return originals[name](*args)
 
-    chi2._refine = spy
+        return method
+
     try:
+        for name in names:
+            setattr(chi2, name, spy(name))
         q, nu = np.meshgrid(GRID_Q, GRID_NU, indexing="ij")
         chi2_quantile(q, nu)
     finally:
-        chi2._refine = original
-    assert seen == {
-        "_temme_evaluator",
-        "_small_a_evaluator",
-        "_series_evaluator",
-        "_fraction_evaluator",
-    }
+        for name, original in originals.items():
+            setattr(chi2, name, original)
+    assert seen == set(names)
+
+
+@pytest.mark.parametrize("a", [100.0, 100.5, 150.0, 1e3, 4e4])
+def test_the_quadrature_agrees_with_the_series_and_the_fraction(a: float) -> None:
+    """From a = 100 the quadrature; the series (lower tail) and the continued fraction (upper)
+    still apply there, one at a time: gamma(a, x) and Gamma(a, x) over x^(a-1) e^-x."""
+    root = math.sqrt(a)
+    low = a - root * np.array([9.0, 5.0, 2.0, 1.0, 0.2]) - 1.0
+    high = a + root * np.array([0.2, 1.0, 2.0, 5.0, 20.0]) + 1.0
+    series = low * chi2._series(np.full(5, a), low) / a
+    np.testing.assert_allclose(
+        chi2._quadrature(np.full(5, a), low, np.zeros(5, bool)), series, rtol=2e-13
+    )
+    fraction = high * chi2._continued_fraction(np.full(5, a), high)
+    np.testing.assert_allclose(
+        chi2._quadrature(np.full(5, a), high, np.ones(5, bool)), fraction, rtol=2e-13
+    )
+
+
+def test_gauss_legendre_integrates_polynomials_of_degree_63() -> None:
+    nodes, weights = chi2._gauss_legendre()
+    assert nodes.size == 32 and np.all((nodes > 0.0) & (nodes < 1.0))
+    k = np.arange(64)
+    np.testing.assert_allclose(nodes[None, :] ** k[:, None] @ weights, 1.0 / (k + 1.0), rtol=1e-14)
 
 
 # (a = nu / 2, q, x) with P(a, x) = q, solved by Newton's method on ln P or ln Q in mpmath at
-# 32 significant digits, P from its series (DLMF 8.7.1) summed to 1e-37 (Q = 1 - P there),
-# a on the grid 5e-4 * 10^(k/3): where scipy errs (large nu, small q), where the quantile is
-# subnormal, and at nu = 1e-3 near q = 1, where scipy's error reaches 1e-12.
+# 32 significant digits (the last rows at 60), P from its series (DLMF 8.7.1) summed to 1e-37
+# (Q = 1 - P there), a on the grid 5e-4 * 10^(k/3): where scipy errs (large nu, small q),
+# where the quantile is subnormal, and at nu = 1e-3 near q = 1, where scipy's error reaches
+# 1e-12.
 MPMATH = [
     (0.0004999999999999999, 0.7, "8.8222021185523590236e-311"),
     (0.0004999999999999999, 0.9, "1.7159943495840966419e-92"),
@@ -150,6 +188,16 @@ MPMATH = [
     (500000000.0, 0.01, "499947982.75077939034"),
     (500000000.0, 0.99, "500052020.1904835701"),
     (250000000.0, 1e-08, "249911276.63379469514"),
+    # a from 1e5, where scipy's errors begin, and in the callers' range (60 digits):
+    (100000.0, 1e-06, "98504.027065097716518"),
+    (100000.0, 3e-06, "98575.120703438747749"),
+    (500000.0, 3e-06, "496805.85308150604498"),
+    (5000000.0, 3e-06, "4989885.1810927201592"),
+    (0.25, 0.5, "0.043673802352873410367"),
+    (0.25, 0.99, "2.4338854221970320873"),
+    (0.5, 1e-06, "7.8539816339785947205e-13"),
+    (50.0, 0.999999, "91.06338855971307163"),
+    (50.0, 1e-06, "23.250665357946591483"),
 ]
 
 
@@ -157,15 +205,16 @@ def test_matches_mpmath_where_scipy_is_off() -> None:
     for a, q, text in MPMATH:
         ours = float(chi2_quantile(q, 2.0 * a)) / 2.0
         ref = float(text)
-        if ref >= TINY:
-            bound = 16.0 * EPS * max(1.0, abs(math.log(ref)))
-            assert abs(ours / ref - 1.0) <= bound, (a, q, ours, text)
+        if a >= 0.25:
+            # ln x is rounded on the way: 8 ulps times |ln x| (measured: 6).
+            bound = 8.0 * EPS * max(1.0, abs(math.log(ref)))
         else:
-            assert abs(ours - ref) <= 4.0 * 5e-324, (a, q, ours, text)
+            bound = 3e-12  # the rounding of math.lgamma and of 1 - P (measured: 1.4e-12)
+        assert abs(ours / ref - 1.0) <= bound, (a, q, ours, text)
 
 
 def test_scipy_is_off_where_said() -> None:
-    """The reason for the table above: scipy's gammaincinv at nu = 1e7, q = 1e-7."""
+    """The reason for the table above: scipy's gammaincinv at nu = 1e7, q = 1e-6."""
     a, q, text = next(row for row in MPMATH if row[0] > 4e6 and row[1] == 1e-6)
     assert abs(float(special.gammaincinv(a, q)) / float(text) - 1.0) > 1e-9
     assert abs(float(chi2_quantile(q, 2.0 * a)) / (2.0 * float(text)) - 1.0) < 1e-14
@@ -237,13 +286,13 @@ def test_broadcasting() -> None:
     assert chi2_quantile(0.5, 3.0).shape == ()
     assert chi2_quantile([0.1, 0.9], 4.0).shape == (2,)
     assert chi2_quantile(0.5, []).shape == (0,)
-    # q in any order, with repeats: the same as one q at a time, to the ulp or two that the
-    # company of an element changes (its group iterates until all of it has converged).
+    # q in any order, with repeats: the same as one q at a time, to the bit (each element's
+    # steps, sums and fraction end with its own convergence, whatever its company).
     rng = np.random.default_rng(7)
-    qs = rng.choice([1e-6, 0.3, 0.5, 0.99], size=40)
-    nus = 10.0 ** rng.uniform(-2, 7, size=40)
+    qs = rng.choice([1e-6, 0.3, 0.5, 0.99], size=400)
+    nus = 10.0 ** rng.uniform(-2, 7, size=400)
     one_by_one = [float(chi2_quantile(a, b)) for a, b in zip(qs, nus, strict=True)]
-    np.testing.assert_allclose(chi2_quantile(qs, nus), one_by_one, rtol=4 * EPS, atol=0.0)
+    np.testing.assert_array_equal(chi2_quantile(qs, nus), one_by_one)
 
 
 def test_inputs_are_not_modified() -> None:
@@ -307,81 +356,6 @@ def test_rejects_bad_input() -> None:
     for nu in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(InputError, match="degrees of freedom"):
             chi2_quantile(0.5, [3.0, nu])
-
-
-def _temme_coefficients(k_max: int, n_max: int) -> list[list[Fraction]]:
-    """d_{k,n} of c_k(eta) = sum_n d_{k,n} eta^n, exactly, from DLMF 8.12.9-8.12.14.
-
-    mu = lambda - 1 = sum alpha_n eta^n solves eta^2 / 2 = mu - ln(1 + mu), i.e.
-    mu mu' = eta (1 + mu); c_0 = 1 / mu - 1 / eta; c_k = c'_{k-1} / eta + (-1)^k g_k / mu,
-    g_k the coefficients of Stirling's series of Gamma*(a) (DLMF 5.11.3).
-    """
-    m = n_max + 2 * k_max + 2
-    alpha = [Fraction(0)] * (m + 2)
-    alpha[1] = Fraction(1)
-    for n in range(2, m + 2):
-        inner = sum((alpha[i] * (n + 1 - i) * alpha[n + 1 - i] for i in range(2, n)), Fraction(0))
-        alpha[n] = (alpha[n - 1] - inner) / (n + 1)
-    # 1 / mu = (1 / eta) sum r_j eta^j
-    r = [Fraction(1)] + [Fraction(0)] * m
-    for j in range(1, m + 1):
-        r[j] = -sum((alpha[i + 1] * r[j - i] for i in range(1, j + 1)), Fraction(0))
-    # Bernoulli numbers, then g_k from exp(sum_j B_2j / (2j (2j - 1)) a^(1 - 2j)).
-    bernoulli = [Fraction(1)] + [Fraction(0)] * (2 * k_max + 2)
-    for n in range(1, 2 * k_max + 3):
-        bernoulli[n] = -sum((math.comb(n + 1, j) * bernoulli[j] for j in range(n)), Fraction(0)) / (
-            n + 1
-        )
-    series = [Fraction(0)] * (k_max + 1)
-    for j in range(1, k_max // 2 + 2):
-        if 2 * j - 1 <= k_max:
-            series[2 * j - 1] = bernoulli[2 * j] / (2 * j * (2 * j - 1))
-    g = [Fraction(1)] + [Fraction(0)] * k_max
-    for n in range(1, k_max + 1):
-        g[n] = sum((k * series[k] * g[n - k] for k in range(1, n + 1)), Fraction(0)) / n
-    rows = [[r[n + 1] for n in range(m - 1)]]
-    for k in range(1, k_max):
-        sign = (-1) ** k
-        previous = rows[-1]
-        assert previous[1] + sign * g[k] == 0  # the pole at eta = 0 cancels
-        rows.append(
-            [(n + 2) * previous[n + 2] + sign * g[k] * r[n + 1] for n in range(len(previous) - 2)]
-        )
-    return [row[:n_max] for row in rows]
-
-
-def test_temme_coefficients_follow_the_dlmf_recurrence() -> None:
-    exact = _temme_coefficients(len(chi2._TEMME_D), len(chi2._TEMME_D[0]))
-    for k, row in enumerate(chi2._TEMME_D):
-        for n, value in enumerate(row):
-            assert value == float(exact[k][n]), (k, n)
-    # Published values: DLMF 8.12.12-8.12.14 and Temme (1979): c_0 = -1/3 + eta/12 - 2 eta^2/135
-    # + ..., c_1 = -1/540 - eta/288 + ...
-    assert exact[0][:3] == [Fraction(-1, 3), Fraction(1, 12), Fraction(-2, 135)]
-    assert exact[1][:2] == [Fraction(-1, 540), Fraction(-1, 288)]
-
-
-def test_temme_c0_against_its_closed_form() -> None:
-    # c_0(eta) = 1 / mu - 1 / eta (DLMF 8.12.9) at eta = +-0.5, mu from eta^2/2 = mu - ln(1 + mu).
-    for eta in (-0.5, 0.5):
-        mu = eta
-        for _ in range(60):
-            mu -= (mu - math.log1p(mu) - 0.5 * eta * eta) / (mu / (1.0 + mu))
-        closed = 1.0 / mu - 1.0 / eta
-        series = sum(d * eta**n for n, d in enumerate(chi2._TEMME_D[0]))
-        assert series == pytest.approx(closed, rel=1e-14)
-
-
-def test_log_gamma_1p_against_the_zeta_series() -> None:
-    # ln Gamma(1 + a) = -gamma a + sum_{k >= 2} (-1)^k zeta(k) a^k / k  (|a| < 1).
-    a = np.concatenate([np.logspace(-12, -1, 40), np.linspace(0.1, 0.45, 15)])
-    k = np.arange(2, 80)
-    terms = (-1.0) ** k * special.zeta(k.astype(float)) / k * a[:, None] ** k
-    series = -np.euler_gamma * a + terms.sum(axis=1)
-    np.testing.assert_allclose(chi2._log_gamma_1p(a), series, rtol=2e-15)
-    wide = np.linspace(0.45, 9.9, 50)
-    expected = [math.lgamma(1.0 + v) for v in wide]
-    np.testing.assert_allclose(chi2._log_gamma_1p(wide), expected, rtol=2e-15, atol=2e-15)
 
 
 def _modules_after(code: str) -> set[str]:
