@@ -54,8 +54,9 @@ def _frozen(fields: Mapping[str, object]) -> Mapping[str, object]:
 class Message:
     """A sentence as a :meth:`str.format` template and its fields.
 
-    Fields that are :class:`Option` are spelled by the namer given to :meth:`render`; the
-    others are formatted as the template says (``{tau_s:.3g}``).
+    Fields that are :class:`Option` are spelled by the namer given to :meth:`render`, and
+    fields that are messages rendered with it; the others are formatted as the template says
+    (``{tau_s:.3g}``).
     """
 
     template: str
@@ -67,9 +68,10 @@ class Message:
     def render(self, names: OptionNames = python_names) -> str:
         """The sentence, with each option spelled by ``names``."""
         shown = {
-            key: names(value) if isinstance(value, Option) else value
+            key: names(value) if isinstance(value, Option)
+            else value.render(names) if isinstance(value, Message) else value
             for key, value in self._fields().items()
-        }
+        }  # fmt: skip
         return self.template.format_map(shown)
 
     def _fields(self) -> Mapping[str, object]:
@@ -80,6 +82,11 @@ class Message:
 
     def __reduce__(self) -> tuple[object, ...]:  # a mappingproxy does not pickle
         return (type(self), (self.template, dict(self.fields)))
+
+
+def plain(text: str) -> Message:
+    """A message of fixed text (braces in it are text, not fields)."""
+    return Message("{text}", {"text": text})
 
 
 def say(template: str, /, **fields: object) -> Message:

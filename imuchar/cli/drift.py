@@ -6,6 +6,7 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from imuchar.cli.names import flag_names
 from imuchar.cli.options import (
     DURATION,
     PLOT_FORMATS,
@@ -248,7 +249,7 @@ def drift(
         )
     texts: dict[str, str] = {}
     if json_path:
-        texts[json_path] = to_json_text(prediction)
+        texts[json_path] = to_json_text(prediction, flag_names())
     if csv_path:
         texts[csv_path] = curves_csv(prediction)
     figure = None
@@ -256,7 +257,7 @@ def drift(
         from imuchar.plot.drift import drift_figure
 
         figure = drift_figure(prediction)
-    click.echo(format_table(prediction), nl=False)
+    click.echo(format_table(prediction, flag_names()), nl=False)
     write_outputs(texts, plot_path, lambda: figure, _save_figure)
 
 

@@ -22,6 +22,8 @@ _FLAG = {
     "processes": "--jobs",
     "duration_s": "--duration",
     "convention": "--one-sided/--two-sided",
+    "tilt_rad": "--tilt",
+    "latitude_deg": "--latitude",
     "window_s": "--window",
 }
 """Keywords whose flag is not the keyword with dashes."""

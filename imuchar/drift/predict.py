@@ -51,7 +51,8 @@ from imuchar.drift.sources import (
     sources_from_spec,
     tilt_note,
 )
-from imuchar.errors import InputError
+from imuchar.errors import InputError, OptionError
+from imuchar.notices import Message, plain
 from imuchar.records import Sensor
 from imuchar.spec.model import ImuSpec
 from imuchar.units import DEG, STANDARD_GRAVITY
@@ -135,7 +136,7 @@ class DriftPrediction:
     n_steps : int
         Integration steps taken.
     gravity_m_s2 : float
-    notes : tuple of str
+    notes : tuple of Message
         What a reader should know: the models chosen, what was left out.
     left_out : tuple of str
         Terms left out as upper bounds (``"gyro K"``).
@@ -157,7 +158,7 @@ class DriftPrediction:
     latitude_deg: float | None
     n_steps: int
     gravity_m_s2: float
-    notes: tuple[str, ...]
+    notes: tuple[Message, ...]
     left_out: tuple[str, ...]
 
     def index(self, t_s: float) -> int:
@@ -217,20 +218,20 @@ def sampling_errors(runs: int) -> SamplingErrors:
 
 def _real(value: object, name: str) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
-        raise InputError(f"{name} must be a number; got {value!r}")
+        raise OptionError(name, value, "give a number")
     result = float(value)
     if not math.isfinite(result):
-        raise InputError(f"{name} must be finite; got {result!r}")
+        raise OptionError(name, result, "give a finite number")
     return result
 
 
 def _integer(value: object, name: str) -> int:
     if isinstance(value, bool):
-        raise InputError(f"{name} must be an integer; got {value!r}")
+        raise OptionError(name, value, "give an integer")
     try:
         return operator.index(value)  # type: ignore[arg-type]
     except TypeError:
-        raise InputError(f"{name} must be an integer; got {value!r}") from None
+        raise OptionError(name, value, "give an integer") from None
 
 
 def time_grid(duration_s: float, rate_hz: float) -> FloatArray:
@@ -410,32 +411,34 @@ def _checked_inputs(
     latitude_deg: object,
     gravity_m_s2: object,
 ) -> _Inputs:
-    """The arguments of :func:`predict_drift` checked, in its order; :class:`InputError` else.
+    """The arguments of :func:`predict_drift` checked, in its order; :class:`OptionError` else.
 
     A ``rate_hz`` of ``None`` is the spec's rate, else :data:`DEFAULT_RATE_HZ`.
     """
     duration = _real(duration_s, "duration_s")
     if duration <= 0.0:
-        raise InputError(f"duration {duration!r} s: a duration must be > 0, e.g. 60 s")
-    rate = _real(rate_hz if rate_hz is not None else (spec.rate_hz or DEFAULT_RATE_HZ), "rate")
+        raise OptionError("duration_s", duration, "a duration must be > 0, e.g. 60 s")
+    rate = _real(rate_hz if rate_hz is not None else (spec.rate_hz or DEFAULT_RATE_HZ), "rate_hz")
     if rate <= 0.0:
-        raise InputError(f"rate {rate!r} Hz: a rate must be > 0, e.g. 100 Hz")
+        raise OptionError("rate_hz", rate, "a rate must be > 0, e.g. 100 Hz")
     n_runs = _integer(runs, "runs")
     if not MIN_RUNS <= n_runs <= MAX_RUNS:
-        raise InputError(
-            f"runs {n_runs}: give {MIN_RUNS} to {MAX_RUNS} runs (a 95th percentile needs at "
+        raise OptionError(
+            "runs", n_runs, f"give {MIN_RUNS} to {MAX_RUNS} runs (a 95th percentile needs at "
             f"least {MIN_RUNS}; {DEFAULT_RUNS} give it within about 3 %)"
-        )
+        )  # fmt: skip
     root = _integer(seed, "seed")
     if root < 0:
-        raise InputError(f"seed {root}: a seed must be an integer >= 0")
-    tilt = _real(tilt_rad, "tilt")
+        raise OptionError("seed", root, "a seed must be an integer >= 0")
+    tilt = _real(tilt_rad, "tilt_rad")
     if abs(tilt) >= math.pi / 2.0:
-        raise InputError(f"tilt {tilt / DEG:.6g} deg: an initial tilt must be below 90 deg")
-    latitude = None if latitude_deg is None else _real(latitude_deg, "latitude")
+        raise OptionError(
+            "tilt_rad", tilt, f"{tilt / DEG:.6g} deg: an initial tilt must be below 90 deg"
+        )
+    latitude = None if latitude_deg is None else _real(latitude_deg, "latitude_deg")
     if latitude is not None and abs(latitude) > 90.0:
-        raise InputError(f"latitude {latitude!r} deg: a latitude is between -90 and 90 deg")
-    g = _real(gravity_m_s2, "gravity")
+        raise OptionError("latitude_deg", latitude, "a latitude is between -90 and 90 deg")
+    g = _real(gravity_m_s2, "gravity_m_s2")
     return _Inputs(duration, rate, n_runs, root, tilt, latitude, g)
 
 
@@ -563,12 +566,12 @@ def _shares(
 
 
 def _notes(
-    sources: tuple[ErrorSource, ...], source_notes: tuple[str, ...], inputs: _Inputs
-) -> tuple[str, ...]:
+    sources: tuple[ErrorSource, ...], source_notes: tuple[Message, ...], inputs: _Inputs
+) -> tuple[Message, ...]:
     """What a reader of the prediction should know, one line each: the frame, the tilt, the
     bias model, the sources' own ``source_notes``, the missing Schuler loop."""
     latitude, tilt = inputs.latitude_deg, inputs.tilt_rad
-    notes = [
+    lines = [
         "a still IMU on a local-level frame (x, y horizontal, z up), flat Earth"
         + (
             ", no Earth rate"
@@ -577,16 +580,20 @@ def _notes(
         )
     ]
     if tilt != 0.0:
-        notes.append(tilt_note(tilt, inputs.gravity_m_s2))
+        lines.append(tilt_note(tilt, inputs.gravity_m_s2))
     if any(s.process == "bias" for s in sources):
-        notes.append("bias: a random constant per run and axis, N(0, bias^2)")
-    notes.extend(source_notes)
+        lines.append("bias: a random constant per run and axis, N(0, bias^2)")
+    notes = [plain(line) for line in lines] + list(source_notes)
     if inputs.duration_s > SCHULER_NOTE_S:
         notes.append(
-            "no Schuler loop: beyond about 10 minutes an INS's horizontal errors oscillate "
-            "with the 84-minute Schuler period instead of growing; these are the errors of "
-            "integrating the IMU alone"
+            plain(
+                "no Schuler loop: beyond about 10 minutes an INS's horizontal errors oscillate "
+                "with the 84-minute Schuler period instead of growing; these are the errors of "
+                "integrating the IMU alone"
+            )
         )
     if not sources:
-        notes.append("no error source: the errors are the numerical floor of the integration")
+        notes.append(
+            plain("no error source: the errors are the numerical floor of the integration")
+        )
     return tuple(notes)

@@ -36,7 +36,8 @@ from typing import Final, Literal
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.errors import InputError
+from imuchar.errors import InputError, OptionError
+from imuchar.notices import Message, Option, plain, say
 from imuchar.records import SENSORS, Sensor
 from imuchar.spec.model import ImuSpec, SensorSpec, SpecTerm
 from imuchar.units import DATASHEET, DEG
@@ -123,14 +124,14 @@ class SourceSet:
     ----------
     sources : tuple of ErrorSource
         In the order of :data:`SOURCE_NAMES`; only those with a size > 0.
-    notes : tuple of str
+    notes : tuple of Message
         One line each: how B became a Gauss-Markov process, what was left out and why.
     left_out : tuple of str
         Terms left out because they are upper bounds, as ``"gyro K"``.
     """
 
     sources: tuple[ErrorSource, ...]
-    notes: tuple[str, ...]
+    notes: tuple[Message, ...]
     left_out: tuple[str, ...]
 
 
@@ -174,17 +175,19 @@ def _floor_tau(
     sensor: Sensor,
     given: Mapping[Sensor, float] | None,
     horizon_s: float,
-) -> tuple[float, str]:
+) -> tuple[float, Message]:
     """The floor tau of a sensor, s, and where it came from (for the notes)."""
     if given is not None and sensor in given:
         value = float(given[sensor])
         if not (math.isfinite(value) and value > 0.0):
-            raise InputError(f"floor tau {value!r} s: it must be a time > 0, e.g. 270 s")
-        return value, "as given"
+            raise OptionError("floor_tau_s", value, "a floor tau must be a time > 0, e.g. 270 s")
+        return value, plain("as given")
     carried = spec.sensor(sensor).floor_tau_s
     if carried is not None:
-        return float(carried), f"the floor tau of {spec.source}"
-    return horizon_s, "the horizon, as no floor tau is known; set it with --floor-tau"
+        return float(carried), plain(f"the floor tau of {spec.source}")
+    option = Option("floor_tau_s" if sensor == "gyro" else "accel_floor_tau_s")
+    return horizon_s, say("the horizon, as no floor tau is known; set it with {option}",
+                          option=option)  # fmt: skip
 
 
 def _describe(sensor: Sensor, term: str, value: float) -> str:
@@ -232,7 +235,7 @@ def sources_from_spec(
     if not math.isfinite(tilt_rad):
         raise InputError(f"tilt {tilt_rad!r} rad: an initial tilt must be a finite angle")
     sources: list[ErrorSource] = []
-    notes: list[str] = []
+    notes: list[Message] = []
     left_out: list[str] = []
     if tilt_rad != 0.0:
         sources.append(ErrorSource("tilt", None, "tilt", abs(float(tilt_rad))))
@@ -261,27 +264,33 @@ def sources_from_spec(
                 f" (the measured floor is {_describe(sensor, 'B', measured)}; 0.664 B is the "
                 "fitted flicker part of it)"
             )  # fmt: skip
-            notes.append(
+            said = (
                 f"{sensor} B: Gauss-Markov, T = {time_s:.3g} s, sigma {_describe(sensor, 'B', q)}"
                 f"; its Allan deviation peaks at 0.664 B = {_describe(sensor, 'B', floor)} "
-                f"at tau = {tau:.3g} s ({origin}){beside}; it starts at zero"
+                f"at tau = {tau:.3g} s ("
             )
+            notes.append(
+                say("{said}{origin}){beside}; it starts at zero", said=said, origin=origin,
+                    beside=beside)
+            )  # fmt: skip
         for term in _NOT_PROPAGATED:
             if _positive(part.value(term)) is not None:
                 ignored.append(f"{sensor} {term}")
     if left_out:
         notes.append(
-            f"left out, as upper bounds only (not resolved): {', '.join(left_out)}; "
-            "pass --include-bounds to include them"
-        )
+            say("left out, as upper bounds only (not resolved): {terms}; pass {option} to "
+                "include them", terms=", ".join(left_out), option=Option("include_bounds"))
+        )  # fmt: skip
     elif include_bounds:
         bounded = [f"{s} {t}" for s in SENSORS for t in sorted(spec.sensor(s).upper_bounds)]
         if bounded:
-            notes.append(f"included at their upper bounds: {', '.join(bounded)}")
+            notes.append(plain(f"included at their upper bounds: {', '.join(bounded)}"))
     if ignored:
         notes.append(
-            f"not propagated: {', '.join(ignored)} (quantization does not accumulate; a ramp "
-            "has no sign in a spec)"
+            plain(
+                f"not propagated: {', '.join(ignored)} (quantization does not accumulate; a "
+                "ramp has no sign in a spec)"
+            )
         )
     return SourceSet(tuple(sources), tuple(notes), tuple(left_out))
 

@@ -33,6 +33,7 @@ import numpy as np
 
 from imuchar.drift.predict import QUANTITIES, DriftPrediction, Quantity, first_step
 from imuchar.drift.sources import SOURCE_TITLES
+from imuchar.notices import OptionNames, python_names
 from imuchar.spec.files import spec_to_json
 
 SCHEMA: Final = "imuchar.drift/1"
@@ -74,15 +75,16 @@ def _through(name: str) -> str:
     return " through tilt" if name.startswith("gyro") else ""
 
 
-def format_table(prediction: DriftPrediction) -> str:
-    """The text report: the errors at the checkpoints, the shares, the dominant source."""
+def format_table(prediction: DriftPrediction, names: OptionNames = python_names) -> str:
+    """The text report: the errors at the checkpoints, the shares, the dominant source
+    (``names`` spells the options the notes name)."""
     p = prediction
     lines = [
         f"imuchar drift: {p.spec.source}; {_time(p.duration_s)} s; {p.runs} Monte Carlo runs "
         f"(seed {p.seed}); {p.n_steps} steps, from {first_step(p.duration_s, p.rate_hz):g} s "
         "up to 1 % of the time reached"
     ]
-    lines += [f"  note: {note}" for note in p.notes]
+    lines += [f"  note: {note.render(names)}" for note in p.notes]
     lines.append("")
     lines.append("errors of all the sources together: RMS and 95th percentile over the runs")
     head = f"{'t (s)':>8} " + "".join(f"| {_HEADINGS[q]:^19} " for q in QUANTITIES)
@@ -145,7 +147,7 @@ def _floats(values: Any) -> list[float | None]:
     return [None if not math.isfinite(v) else float(v) for v in np.asarray(values).tolist()]
 
 
-def to_json(prediction: DriftPrediction) -> dict[str, object]:
+def to_json(prediction: DriftPrediction, names: OptionNames = python_names) -> dict[str, object]:
     """The ``imuchar.drift/1`` document (module docstring)."""
     p = prediction
     return {
@@ -196,13 +198,13 @@ def to_json(prediction: DriftPrediction) -> dict[str, object]:
         },
         "dominant": {q: p.dominant(q) for q in QUANTITIES},
         "left_out": list(p.left_out),
-        "notes": list(p.notes),
+        "notes": [note.render(names) for note in p.notes],
     }
 
 
-def to_json_text(prediction: DriftPrediction) -> str:
+def to_json_text(prediction: DriftPrediction, names: OptionNames = python_names) -> str:
     """:func:`to_json` as text."""
-    return json.dumps(to_json(prediction), indent=1, allow_nan=False) + "\n"
+    return json.dumps(to_json(prediction, names), indent=1, allow_nan=False) + "\n"
 
 
 def curves_csv(prediction: DriftPrediction) -> str:

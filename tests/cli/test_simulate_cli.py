@@ -159,8 +159,8 @@ def test_bad_outputs_exit_1_before_simulating(
 def test_malformed_options_exit_2(tmp_path: Path, args: list[str], option: str) -> None:
     result = _run(str(tmp_path / "log.csv"), *args)
     assert result.exit_code == 2
-    errors = [line for line in result.stderr.splitlines() if line.startswith("Error:")]
-    assert len(errors) == 1 and option in errors[0]
+    errors = result.stderr.splitlines()
+    assert len(errors) == 1 and errors[0].startswith("imuchar: error: ") and option in errors[0]
     assert list(tmp_path.iterdir()) == []
 
 
@@ -312,6 +312,6 @@ def test_bad_departures_exit_1_with_one_line(tmp_path: Path, args: list[str], wo
 def test_malformed_departures_exit_2(tmp_path: Path, args: list[str], option: str) -> None:
     result = _run(str(tmp_path / "log.csv"), *args)
     assert result.exit_code == 2
-    errors = [line for line in result.stderr.splitlines() if line.startswith("Error:")]
-    assert len(errors) == 1 and option in errors[0]
+    errors = result.stderr.splitlines()
+    assert len(errors) == 1 and errors[0].startswith("imuchar: error: ") and option in errors[0]
     assert list(tmp_path.iterdir()) == []

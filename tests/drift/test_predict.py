@@ -17,7 +17,7 @@ from imuchar.drift.predict import (
     sampling_errors,
     time_grid,
 )
-from imuchar.errors import InputError
+from imuchar.errors import OptionError
 from imuchar.spec.model import ImuSpec, SensorSpec
 from imuchar.spec.presets import get_preset
 from imuchar.units import STANDARD_GRAVITY
@@ -56,7 +56,7 @@ def test_woodman_tilt_example() -> None:
         value = float(getattr(p.curves["horizontal_m"], stat)[i])
         assert value == pytest.approx(0.5 * a * 30.0**2, rel=1e-12)
     assert f"{p.curves['horizontal_m'].rms[i]:.3g}" == "3.85"
-    assert "g sin(tilt) = 0.00856 m/s^2" in " ".join(p.notes)
+    assert "g sin(tilt) = 0.00856 m/s^2" in " ".join(map(str, p.notes))
     assert p.curves["attitude_deg"].rms[i] == pytest.approx(0.05, rel=1e-12)
     assert p.shares["tilt"]["horizontal_m"][i] == 1.0
 
@@ -177,7 +177,7 @@ def test_earth_rate_changes_a_minute_of_drift_very_little() -> None:
     # The same draws: the difference is the Earth rate's coupling, Omega t ~ 0.004 rad.
     ratio = turning.curves["horizontal_m"].rms / flat.curves["horizontal_m"].rms
     np.testing.assert_allclose(ratio, 1.0, atol=1e-3)
-    assert "latitude 45 deg" in turning.notes[0]
+    assert "latitude 45 deg" in str(turning.notes[0])
 
 
 def test_sampling_errors_against_brute_force() -> None:
@@ -216,11 +216,11 @@ def test_time_grid() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "words"),
     [
-        ({"duration_s": -5.0}, "duration -5.0 s"),
+        ({"duration_s": -5.0}, "duration_s=-5.0"),
         ({"duration_s": 0.0}, "must be > 0"),
         ({"duration_s": math.inf}, "finite"),
         ({"rate_hz": 0.0}, "rate"),
-        ({"runs": 5}, "runs 5"),
+        ({"runs": 5}, "runs=5"),
         ({"runs": 2.5}, "integer"),
         ({"seed": -1}, "seed"),
         ({"latitude_deg": 91.0}, "latitude"),
@@ -229,5 +229,6 @@ def test_time_grid() -> None:
 )
 def test_bad_values(kwargs: dict[str, float], words: str) -> None:
     arguments: dict[str, float] = {"duration_s": 10.0, **kwargs}
-    with pytest.raises(InputError, match=words):
+    with pytest.raises(OptionError, match=words) as info:
         predict_drift(ImuSpec(), **arguments)  # type: ignore[arg-type]
+    assert info.value.option == next(iter(kwargs))

@@ -134,13 +134,13 @@ def test_upper_bounds_are_left_out_unless_asked() -> None:
     default = sources_from_spec(_bounded_spec(), horizon_s=60.0)
     assert [s.name for s in default.sources] == ["gyro_N", "accel_N"]
     assert default.left_out == ("gyro K",)
-    text = " ".join(default.notes)
-    assert "upper bounds only" in text and "--include-bounds" in text
+    text = " ".join(map(str, default.notes))
+    assert "upper bounds only" in text and "pass include_bounds to include" in text
     assert "not propagated: gyro Q, accel R" in text
     included = sources_from_spec(_bounded_spec(), horizon_s=60.0, include_bounds=True)
     assert [s.name for s in included.sources] == ["gyro_N", "gyro_K", "accel_N"]
     assert included.left_out == ()
-    assert "included at their upper bounds: gyro K" in " ".join(included.notes)
+    assert "included at their upper bounds: gyro K" in " ".join(map(str, included.notes))
 
 
 def test_sources_follow_the_spec_in_si() -> None:

@@ -45,7 +45,7 @@ def test_json_document(prediction: DriftPrediction) -> None:
     assert doc["settings"]["tilt_rad"] == math.radians(0.1)
     assert doc["spec"]["schema"] == "imuchar.spec/1" and doc["spec"]["gyro"]["N"] == 1e-3
     assert doc["dominant"]["horizontal_m"] == p.dominant("horizontal_m")
-    assert doc["notes"] == list(p.notes)
+    assert doc["notes"] == [str(n) for n in p.notes]
     assert to_json(p)["sources"][2]["correlation_time_s"] == p.sources[2].correlation_time_s
 
 
