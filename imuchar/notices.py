@@ -3,8 +3,8 @@
 The library never writes a command-line flag.  A message that names an option (``pass
 topic='/imu/data_raw'``) holds an :class:`Option` in its fields, and the edge decides how an
 option is spelled: :func:`python_names` (the default, used by ``str()``) writes the keyword of
-the Python call, ``topic='/imu/data_raw'``; the CLI passes its own namer, which writes the
-flag, ``--topic /imu/data_raw``.
+the Python call, ``topic='/imu/data_raw'``; the CLI passes its own namer
+(:mod:`imuchar.cli.names`), which writes the command's flag and the value after it.
 
 A :class:`Notice` is a warning: a stable ``code`` to branch on, the channel it is about and
 the fields that matter, with a template that :meth:`Message.render` turns into the sentence.
