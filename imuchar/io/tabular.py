@@ -18,8 +18,8 @@ from imuchar.errors import LogError
 from imuchar.io.columns import (
     ABSURD_VALUE,
     COLUMN_OPTION,
-    SENSORS,
     TIME_DIVISOR,
+    Channels,
     Selection,
     TableOptions,
     found_names,
@@ -175,20 +175,99 @@ def build_log(
 ) -> ImuLog:
     """The ImuLog of the selected columns: checks, units, time analysis.
 
-    ``columns`` is consumed: each sensor column is let go once it is copied into its sensor's
-    (n, 3) array, so that the peak memory is one sensor's samples above the columns, not the
-    columns twice.
+    Parameters
+    ----------
+    label : str
+        The log (its path), which starts the messages.
+    fmt : {"csv", "parquet"}
+        The format, for :attr:`LogSource.format`.
+    columns : dict of str to Series
+        The selected columns (``selection.columns``), all of one length, as read: numbers,
+        date-times or text.  Consumed: each sensor column is let go once it is copied into
+        its sensor's (n, k) array, so that the peak memory is one sensor's samples above the
+        columns, not the columns twice.
+    selection : Selection
+        Which column is time and which are each sensor's axes, with their declared units.
+    opts : TableOptions
+        The units, scales, time unit and rate the user gave.
+    notes : list of str
+        The reader's warnings (a dropped last line); appended to, after the choice's.
+    unterminated : bool
+        The file does not end with a newline: its last row may be cut short and is dropped.
+
+    Returns
+    -------
+    ImuLog
+        Each sensor's samples in SI units (rad/s, m/s^2) as float64 (n, k), on the time of
+        the time column (float64 s, sorted, without repeats) or of ``opts.rate_hz``; rows
+        with NaN, empty, infinite or absurd values dropped (they count as gaps).
+
+    Raises
+    ------
+    LogError
+        If there are no rows, non-numeric values, fewer than two usable rows, no time column
+        and no rate, time that never advances, or units in the names that the options deny.
     """
     n_rows = len(next(iter(columns.values())))
     if n_rows == 0:
         dropped = " (the only data line was incomplete)" if notes else ""
         raise LogError(f"{label}: no data rows after the header{dropped}; give a log with samples")
+    values, not_number, bad, dated = _values_of(columns, selection.time, label)
+    if unterminated and n_rows > 1:
+        values, not_number, bad = _drop_last_line(values, not_number, bad, notes)
+        n_rows -= 1
+    role = {selection.time: "time"}
+    for sensor, ch in (("gyro", selection.gyro), ("accel", selection.accel)):
+        role.update(dict.fromkeys(ch.columns if ch else (), sensor))
+    _refuse_text(columns, not_number, role, label)
+    del not_number
+    sensor_columns = [c for c, r in role.items() if r != "time" and c is not None]
+    values, rows_kept, warnings = _drop_bad_rows(values, bad, sensor_columns, label)
+    del bad
+    n_rows = n_rows if rows_kept is None else rows_kept.size
+    if n_rows < 2:
+        raise LogError(
+            f"{label}: a single data row, so time never advances; an analysis needs a log of "
+            "many samples (minutes of them): record for longer"
+        )
+    analysis, time_source, said = _time_of(
+        values, selection, opts, dated, rows_kept, n_rows, label, list(columns)
+    )
+    warnings = [*selection.warnings, *warnings, *said, *notes, *analysis.notes]
+    warnings += timing_warnings(analysis.timing)
+    sensors = {
+        sensor: _series_of(sensor, ch, values, columns, n_rows, analysis, opts, label)
+        for sensor, ch in (("gyro", selection.gyro), ("accel", selection.accel))
+        if ch is not None
+    }
+    return ImuLog(
+        source=LogSource(path=label, format=fmt, topic=None, time_source=time_source),
+        gyro=sensors.get("gyro"),
+        accel=sensors.get("accel"),
+        warnings=tuple(warnings),
+    )
+
+
+def _values_of(
+    columns: dict[str, pd.Series], time: str | None, label: str
+) -> tuple[
+    dict[str, npt.NDArray[Any]], dict[str, npt.NDArray[np.bool_]], npt.NDArray[np.bool_], bool
+]:
+    """The columns as numbers, and where they are not.
+
+    Returns the arrays by name (int64 kept as int64, else float64; a time column of
+    date-times as int64 or float64 ns from its first stamp, see :func:`datetime_offsets`), the
+    masks of the values that are not numbers (only for columns that are not numeric), the mask
+    of the rows with a NaN, empty, infinite or non-numeric value, and whether the time column
+    holds date-times.
+    """
+    n_rows = len(next(iter(columns.values())))
     values: dict[str, npt.NDArray[Any]] = {}
     not_number: dict[str, npt.NDArray[np.bool_]] = {}
     bad = np.zeros(n_rows, dtype=np.bool_)
-    dates = None if selection.time is None else datetime_offsets(columns[selection.time], label)
+    dates = None if time is None else datetime_offsets(columns[time], label)
     for name, series in columns.items():
-        if name == selection.time and dates is not None:
+        if name == time and dates is not None:
             values[name] = dates
             if dates.dtype.kind == "f":
                 bad |= np.isnan(dates)
@@ -199,22 +278,46 @@ def build_log(
             bad |= mask
         if values[name].dtype.kind == "f":
             bad |= ~np.isfinite(values[name])
-    if unterminated and n_rows > 1:
-        # A file that does not end with a newline was cut short, perhaps inside a number
-        # (1.25e-05 cut to 1.25): its last line cannot be trusted even when it parses.
-        notes.append(
-            f"dropped the incomplete last line (data row {n_rows})"
-            if bad[-1]
-            else f"dropped the last line (data row {n_rows}): the file does not end with a "
-            "newline, so the line may be cut short"
-        )
-        n_rows -= 1
-        values = {k: v[:-1] for k, v in values.items()}
-        not_number = {k: v[:-1] for k, v in not_number.items()}
-        bad = bad[:-1]
-    role = {selection.time: "time"}
-    for sensor, ch in (("gyro", selection.gyro), ("accel", selection.accel)):
-        role.update(dict.fromkeys(ch.columns if ch else (), sensor))
+    return values, not_number, bad, dates is not None
+
+
+def _drop_last_line(
+    values: dict[str, npt.NDArray[Any]],
+    not_number: dict[str, npt.NDArray[np.bool_]],
+    bad: npt.NDArray[np.bool_],
+    notes: list[str],
+) -> tuple[dict[str, npt.NDArray[Any]], dict[str, npt.NDArray[np.bool_]], npt.NDArray[np.bool_]]:
+    """The arrays and masks of :func:`_values_of` without their last row, and a note appended
+    to ``notes``: a file that does not end with a newline was cut short, perhaps inside a
+    number (1.25e-05 cut to 1.25), so its last line cannot be trusted even when it parses."""
+    n_rows = bad.size
+    notes.append(
+        f"dropped the incomplete last line (data row {n_rows})"
+        if bad[-1]
+        else f"dropped the last line (data row {n_rows}): the file does not end with a "
+        "newline, so the line may be cut short"
+    )
+    return (
+        {k: v[:-1] for k, v in values.items()},
+        {k: v[:-1] for k, v in not_number.items()},
+        bad[:-1],
+    )
+
+
+def _refuse_text(
+    columns: dict[str, pd.Series],
+    not_number: dict[str, npt.NDArray[np.bool_]],
+    role: dict[str | None, str],
+    label: str,
+) -> None:
+    """Refuse values that are not numbers: a first data row of text (a second header line)
+    apart, else the first column that has any (``role`` says which option chooses it).
+
+    Raises
+    ------
+    LogError
+        If any value of ``not_number`` is set.
+    """
     texts = {name: mask for name, mask in not_number.items() if mask.any()}
     if texts and all(np.flatnonzero(m).tolist() == [0] for m in texts.values()):
         shown = ", ".join(repr(str(columns[name].iloc[0])) for name in list(texts)[:4])
@@ -230,9 +333,26 @@ def build_log(
                 f"{str(columns[name].iloc[rows[0]])!r} at data row {rows[0] + 1}; fix them or "
                 f"pass {COLUMN_OPTION[role[name]]} to use other columns"
             )
-    warnings = list(selection.warnings)
-    rows_kept: npt.NDArray[np.intp] | None = None
-    sensor_columns = [c for c, r in role.items() if r != "time" and c is not None]
+
+
+def _drop_bad_rows(
+    values: dict[str, npt.NDArray[Any]],
+    bad: npt.NDArray[np.bool_],
+    sensor_columns: list[str],
+    label: str,
+) -> tuple[dict[str, npt.NDArray[Any]], npt.NDArray[np.intp] | None, list[str]]:
+    """The values without the rows that are ``bad`` (NaN, empty, infinite) or hold a sensor
+    value beyond :data:`ABSURD_VALUE` in size (in the file's unit).
+
+    Returns the values (``values`` itself if no row is dropped), the indices of the rows kept
+    (None: all of them) and one warning per kind of row dropped.
+
+    Raises
+    ------
+    LogError
+        If fewer than two rows are left.
+    """
+    n_rows = bad.size
     absurd = np.zeros(n_rows, dtype=np.bool_)
     for column in sensor_columns:
         v = values[column]
@@ -241,48 +361,71 @@ def build_log(
         with np.errstate(invalid="ignore"):
             absurd |= np.abs(v) > ABSURD_VALUE
     absurd &= ~bad
-    if bad.any() or absurd.any():
-        drop = bad | absurd
-        rows = np.flatnonzero(drop)
-        if rows.size >= n_rows - 1:
-            raise LogError(
-                f"{label}: {rows.size} of {n_rows} rows have NaN, empty, infinite or absurd "
-                f"(beyond {ABSURD_VALUE:g}) values; nothing is left to analyse: repair the log"
-            )
-        if bad.any():
-            nan_rows = np.flatnonzero(bad)
-            first = next(k for k, v in values.items() if not np.isfinite(v[nan_rows[0]]))
-            where = f"the first at data row {nan_rows[0] + 1} (column {first!r})"
-            warnings.append(
-                f"dropped {nan_rows.size} row(s) with NaN, empty or infinite values, {where}; "
-                "they count as missing samples (gaps)"
-            )
-        if absurd.any():
-            big = np.flatnonzero(absurd)
-            col = next(k for k in sensor_columns if abs(values[k][big[0]]) > ABSURD_VALUE)
-            warnings.append(
-                f"dropped {big.size} row(s) with values beyond {ABSURD_VALUE:g} in size, the "
-                f"first at data row {big[0] + 1} (column {col!r}: "
-                f"{float(values[col][big[0]]):.3g}): damaged data, no IMU measures that; "
-                "they count as missing samples (gaps)"
-            )
-        rows_kept = np.flatnonzero(~drop)
-        values = {k: v[rows_kept] for k, v in values.items()}
-        n_rows = rows_kept.size
-    if n_rows < 2:
+    if not (bad.any() or absurd.any()):
+        return values, None, []
+    drop = bad | absurd
+    rows = np.flatnonzero(drop)
+    if rows.size >= n_rows - 1:
         raise LogError(
-            f"{label}: a single data row, so time never advances; an analysis needs a log of "
-            "many samples (minutes of them): record for longer"
+            f"{label}: {rows.size} of {n_rows} rows have NaN, empty, infinite or absurd "
+            f"(beyond {ABSURD_VALUE:g}) values; nothing is left to analyse: repair the log"
         )
+    warnings = []
+    if bad.any():
+        nan_rows = np.flatnonzero(bad)
+        first = next(k for k, v in values.items() if not np.isfinite(v[nan_rows[0]]))
+        where = f"the first at data row {nan_rows[0] + 1} (column {first!r})"
+        warnings.append(
+            f"dropped {nan_rows.size} row(s) with NaN, empty or infinite values, {where}; "
+            "they count as missing samples (gaps)"
+        )
+    if absurd.any():
+        big = np.flatnonzero(absurd)
+        col = next(k for k in sensor_columns if abs(values[k][big[0]]) > ABSURD_VALUE)
+        warnings.append(
+            f"dropped {big.size} row(s) with values beyond {ABSURD_VALUE:g} in size, the "
+            f"first at data row {big[0] + 1} (column {col!r}: "
+            f"{float(values[col][big[0]]):.3g}): damaged data, no IMU measures that; "
+            "they count as missing samples (gaps)"
+        )
+    rows_kept = np.flatnonzero(~drop)
+    return {k: v[rows_kept] for k, v in values.items()}, rows_kept, warnings
+
+
+def _time_of(
+    values: dict[str, npt.NDArray[Any]],
+    selection: Selection,
+    opts: TableOptions,
+    dated: bool,
+    rows_kept: npt.NDArray[np.intp] | None,
+    n_rows: int,
+    label: str,
+    names: list[str],
+) -> tuple[TimeAnalysis, str, list[str]]:
+    """The time of the ``n_rows`` rows kept: the analysis of the time column (``dated``: it
+    holds date-times, now ns from the first), else ``k / opts.rate_hz`` s for the row numbers
+    ``k`` kept (``rows_kept``; None: all).
+
+    Returns the analysis, the :attr:`LogSource.time_source` (``column:NAME`` or ``rate``) and
+    the warnings for the options that the time column overrides (a time unit beside
+    date-times, a rate more than 1 % from the stamps').
+
+    Raises
+    ------
+    LogError
+        If there is no time column and no rate (``names``, the columns, are listed), or time
+        never advances.
+    """
+    warnings = []
     if selection.time is not None:
-        if dates is not None and opts.time_unit is not None:
+        if dated and opts.time_unit is not None:
             warnings.append(
                 f"--time-unit {opts.time_unit} ignored: the time column {selection.time!r} holds "
                 "date-times, read as seconds from the first"
             )
         analysis = _analyse_column(
             values[selection.time],
-            "ns" if dates is not None else opts.time_unit or selection.time_unit,
+            "ns" if dated else opts.time_unit or selection.time_unit,
             f"{label} column {selection.time!r}",
         )
         measured = analysis.timing.rate_hz
@@ -291,60 +434,67 @@ def build_log(
                 f"--rate {opts.rate_hz:g} Hz ignored: the time column {selection.time!r} "
                 f"gives {measured:.6g} Hz"
             )
-        time_source = f"column:{str(selection.time).strip()}"
-    elif opts.rate_hz is not None:
-        analysis = uniform_time(n_rows, opts.rate_hz, label=label, hint="give a longer log")
-        if rows_kept is not None:  # the dropped rows leave gaps in the k / rate stamps
-            analysis = analyse_time(
-                rows_kept / float(opts.rate_hz), label=label, hint="give a longer log"
-            )
-        time_source = "rate"
-    else:
+        return analysis, f"column:{str(selection.time).strip()}", warnings
+    if opts.rate_hz is None:
         raise LogError(
-            f"{label}: no time column among {found_names(list(columns))}; pass --time-column NAME, "
+            f"{label}: no time column among {found_names(names)}; pass --time-column NAME, "
             "or --rate HZ if the samples are evenly spaced"
         )
-    warnings += notes
-    warnings += analysis.notes
-    warnings += timing_warnings(analysis.timing)
-
-    sensors: dict[Sensor, SensorSeries] = {}
-    for sensor in SENSORS:
-        ch = selection.gyro if sensor == "gyro" else selection.accel
-        option = opts.unit_of(sensor)
-        if ch is None:
-            continue
-        factor = 1.0 if option is None else sensor_unit_scale(option, sensor)
-        said = 1.0 if ch.unit is None else sensor_unit_scale(ch.unit, sensor)
-        if option is not None and ch.unit is not None and factor != said:
-            raise LogError(
-                f"{label}: the {sensor} columns say {ch.unit} but --{sensor}-unit is {option}; "
-                f"pass --{sensor}-unit {ch.unit}, or rename the columns"
-            )
-        factor = said if option is None else factor
-        assert factor is not None  # the options and the names were checked
-        factor *= opts.scale_of(sensor) or 1.0
-        data = _block_of(values, ch.columns, n_rows)
-        if data is None:
-            data = np.empty((n_rows, len(ch.columns)), dtype=np.float64)
-            for i, c in enumerate(ch.columns):
-                data[:, i] = values.pop(c)
-        for c in ch.columns:
-            values.pop(c, None)
-            columns.pop(c, None)
-        if factor != 1.0:
-            data *= factor
-        sensors[sensor] = SensorSeries(
-            sensor=sensor,
-            time_s=analysis.time_s,
-            data=analysis.take(data),
-            timing=analysis.timing,
-            columns=tuple(str(c).strip() for c in ch.columns),
-            axes=None if ch.axes == AXES else ch.axes,
+    analysis = uniform_time(n_rows, opts.rate_hz, label=label, hint="give a longer log")
+    if rows_kept is not None:  # the dropped rows leave gaps in the k / rate stamps
+        analysis = analyse_time(
+            rows_kept / float(opts.rate_hz), label=label, hint="give a longer log"
         )
-    return ImuLog(
-        source=LogSource(path=label, format=fmt, topic=None, time_source=time_source),
-        gyro=sensors.get("gyro"),
-        accel=sensors.get("accel"),
-        warnings=tuple(warnings),
+    return analysis, "rate", warnings
+
+
+def _series_of(
+    sensor: Sensor,
+    ch: Channels,
+    values: dict[str, npt.NDArray[Any]],
+    columns: dict[str, pd.Series],
+    n_rows: int,
+    analysis: TimeAnalysis,
+    opts: TableOptions,
+    label: str,
+) -> SensorSeries:
+    """One sensor's samples in SI units (rad/s, m/s^2), float64 (n, k), in time order.
+
+    The factor to SI is the unit option's, else the unit the names declare, else 1, times
+    the scale option.  The sensor's columns are taken out of ``values`` and ``columns`` (their
+    memory let go); their (n_rows, k) block is used in place when a reader read them so.
+
+    Raises
+    ------
+    LogError
+        If the unit option and the names declare units of different sizes.
+    """
+    option = opts.unit_of(sensor)
+    factor = 1.0 if option is None else sensor_unit_scale(option, sensor)
+    said = 1.0 if ch.unit is None else sensor_unit_scale(ch.unit, sensor)
+    if option is not None and ch.unit is not None and factor != said:
+        raise LogError(
+            f"{label}: the {sensor} columns say {ch.unit} but --{sensor}-unit is {option}; "
+            f"pass --{sensor}-unit {ch.unit}, or rename the columns"
+        )
+    factor = said if option is None else factor
+    assert factor is not None  # the options and the names were checked
+    factor *= opts.scale_of(sensor) or 1.0
+    data = _block_of(values, ch.columns, n_rows)
+    if data is None:
+        data = np.empty((n_rows, len(ch.columns)), dtype=np.float64)
+        for i, c in enumerate(ch.columns):
+            data[:, i] = values.pop(c)
+    for c in ch.columns:
+        values.pop(c, None)
+        columns.pop(c, None)
+    if factor != 1.0:
+        data *= factor
+    return SensorSeries(
+        sensor=sensor,
+        time_s=analysis.time_s,
+        data=analysis.take(data),
+        timing=analysis.timing,
+        columns=tuple(str(c).strip() for c in ch.columns),
+        axes=None if ch.axes == AXES else ch.axes,
     )
