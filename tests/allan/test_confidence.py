@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 from scipy import stats
 
 from imuchar.allan import confidence as ci
+from imuchar.allan import greenhall
 from imuchar.allan.estimators import (
     Estimator,
     max_factor,
@@ -281,8 +282,12 @@ def test_graded_sum_matches_the_full_sum(
     monkeypatch: pytest.MonkeyPatch, estimator: Estimator, alpha: int, m: int, n_samples: int
 ) -> None:
     graded = ci.edf(estimator, [alpha], [m], n_samples)[0]
-    monkeypatch.setattr(ci, "_DENSE_TERMS", 10**7)
-    full = ci.edf(estimator, [alpha], [m], n_samples)[0]
+    monkeypatch.setattr(greenhall, "_DENSE_TERMS", 10**7)
+    ci._edf_one.cache_clear()  # else the cached graded value would come back
+    try:
+        full = ci.edf(estimator, [alpha], [m], n_samples)[0]
+    finally:
+        ci._edf_one.cache_clear()  # nor may the full one outlive the patch
     assert graded == pytest.approx(full, rel=1e-4)
 
 
