@@ -111,21 +111,40 @@ def read_csv(
         gyro_scale, accel_scale,
     )  # fmt: skip
     scan = _scan_csv(file, label)
-    sep, names, limit, unterminated = scan.sep, scan.names, scan.limit, scan.unterminated
-    selection = select_columns(names, label, opts)
+    selection = select_columns(scan.names, label, opts)
+    frame = _parse(file, label, scan, selection.columns)
     notes: list[str] = []
+    if scan.limit is not None:
+        notes.append(f"dropped the incomplete last line (data row {len(frame) + 1})")
+    columns = {name: frame[name] for name in selection.columns}
+    unterminated = scan.unterminated and scan.limit is None
+    return build_log(label, "csv", columns, selection, opts, notes, unterminated=unterminated)
+
+
+def _parse(file: Path, label: str, scan: _Scan, usecols: list[str]) -> pd.DataFrame:
+    """The columns ``usecols`` of the CSV file, parsed by pandas as the scan says (delimiter,
+    decimal mark; the bytes before a cut last line only).
+
+    Raises
+    ------
+    ReadInterrupted
+        On Ctrl-C, with how many bytes were read.
+    LogFormatError
+        If pandas cannot parse the file (rows with more fields than the header...).
+    """
     kwargs: dict[str, Any] = {
-        "sep": sep,
+        "sep": scan.sep,
         "skipinitialspace": True,
-        "usecols": selection.columns,
+        "usecols": usecols,
         "encoding": "utf-8-sig",
         "low_memory": False,
         "decimal": scan.decimal,
     }
     with file.open("rb") as raw, watch_interrupts() as interrupted:
+        limit = scan.limit
         handle: Any = raw if limit is None else io.BufferedReader(_Bounded(raw, limit))
         try:
-            frame = pd.read_csv(handle, **kwargs)
+            return pd.read_csv(handle, **kwargs)
         except (KeyboardInterrupt, pd.errors.ParserError, ValueError) as exc:
             # Ctrl-C while the parser reads the file reaches us as KeyboardInterrupt, or as a
             # ParserError ("Calling read(nbytes) on source failed") that lost it.
@@ -137,14 +156,8 @@ def read_csv(
             detail = text.splitlines()[-1] if text else type(exc).__name__
             raise LogFormatError(
                 f"{label}: cannot parse as CSV ({detail}); check that every row has the "
-                f"{len(names)} fields of the header"
+                f"{len(scan.names)} fields of the header"
             ) from exc
-    if limit is not None:
-        notes.append(f"dropped the incomplete last line (data row {len(frame) + 1})")
-    columns = {name: frame[name] for name in selection.columns}
-    return build_log(
-        label, "csv", columns, selection, opts, notes, unterminated=unterminated and limit is None
-    )
 
 
 class _Bounded(io.RawIOBase):

@@ -235,9 +235,13 @@ def build_log(
     )
     warnings = [*selection.warnings, *warnings, *said, *notes, *analysis.notes]
     warnings += timing_warnings(analysis.timing)
+    chosen: tuple[tuple[Sensor, Channels | None], ...] = (
+        ("gyro", selection.gyro),
+        ("accel", selection.accel),
+    )
     sensors = {
         sensor: _series_of(sensor, ch, values, columns, n_rows, analysis, opts, label)
-        for sensor, ch in (("gyro", selection.gyro), ("accel", selection.accel))
+        for sensor, ch in chosen
         if ch is not None
     }
     return ImuLog(
