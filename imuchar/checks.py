@@ -12,7 +12,6 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.arrays import median
 from imuchar.notices import Notice, Option, notice
 from imuchar.records import ImuLog, SensorSeries
 from imuchar.units import DEG, STANDARD_GRAVITY
@@ -79,9 +78,9 @@ def robust_sigma(values: FloatArray) -> float:
     sub = values[::step]
     if sub.size == 0:
         return 0.0
-    centre = median(sub)
+    centre = float(np.median(sub))
     dev = np.abs(sub - centre)
-    mad = median(dev)
+    mad = float(np.median(dev))
     if mad > 0.0:
         return 1.4826 * mad
     return 1.2533 * float(np.mean(dev))
@@ -117,7 +116,7 @@ def find_spikes(name: str, y: FloatArray, sigmas: float = SPIKE_SIGMAS) -> Spike
         return empty
     y = np.ascontiguousarray(y)
     n = y.size - 2  # residuals; residual j belongs to sample j + 1
-    sigma = 1.4826 * median(_residuals(y, np.arange(0, n, max(1, n // _SIGMA_POINTS))))
+    sigma = 1.4826 * float(np.median(_residuals(y, np.arange(0, n, max(1, n // _SIGMA_POINTS)))))
     if not sigma > 0.0:
         total = sum(
             float(np.sum(_residual_block(y, s, min(s + _BLOCK, n)))) for s in range(0, n, _BLOCK)
@@ -205,7 +204,7 @@ def channel_clipping(
     sigma = robust_sigma(sub)
     if not sigma > 0.0:
         return None
-    centre = median(sub)
+    centre = float(np.median(sub))
     top, bottom = extremes if extremes is not None else (float(y.max()), float(y.min()))
     lines: list[str] = []
     at: list[float] = []
@@ -295,7 +294,7 @@ def gravity_norm(series: SensorSeries) -> float:
     rows = _rows(series)
     blocks = np.array_split(rows, max(1, rows.shape[0] // _STRETCH_ROWS))
     means = np.array([b.mean(axis=0) for b in blocks])
-    return median(np.linalg.norm(means, axis=1))
+    return float(np.median(np.linalg.norm(means, axis=1)))
 
 
 _NORM = "the accelerometer's still stretches have norm {norm:.4g} m/s^2, not gravity's 9.81: "

@@ -21,8 +21,8 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.allan.chi2 import chi2_quantile
-from imuchar.arrays import output_step
 from imuchar.fit.tones import Tone
+from imuchar.output_step import output_step
 from imuchar.psd import HANN_ENBW_BINS, find_plateau, welch, welch_edf
 
 FloatArray = npt.NDArray[np.float64]

@@ -17,7 +17,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.arrays import median
 from imuchar.errors import InputError
 from imuchar.records import ImuLog, SensorSeries
 
@@ -108,7 +107,7 @@ def _robust_scale(values: FloatArray) -> FloatArray:
     out = np.empty(values.shape[1])
     for j in range(values.shape[1]):
         col = np.abs(values[:, j])
-        mad = median(col)
+        mad = float(np.median(col))
         out[j] = 1.4826 * mad if mad > 0 else 1.2533 * float(np.mean(col))
     return out
 

@@ -14,11 +14,11 @@ import pytest
 
 from imuchar.allan.deviation import allan_deviation
 from imuchar.analysis import ChannelAnalysis, analyse_log
-from imuchar.arrays import output_step
 from imuchar.departures import find_departures
 from imuchar.findings import departure_warnings
 from imuchar.fit import fit_noise
 from imuchar.fit.tones import Tone
+from imuchar.output_step import output_step
 from imuchar.render.allan import kalibr_yaml
 from imuchar.simulate import CONSUMER_ACCEL, CONSUMER_GYRO, NoiseModel, simulate
 from imuchar.simulate.departures import Departures, LowPass, Warmup

@@ -23,7 +23,6 @@ from typing import Final
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.arrays import unique
 from imuchar.errors import InputError, RecordTooShortError
 
 __all__ = ["greenhall_edf"]
@@ -207,4 +206,4 @@ def _nodes(j_last: int, stride: int) -> FloatArray:
         half = (stop - start) // 2
         g = grade[grade <= half]
         pieces.extend([start + g, stop - g])
-    return unique(np.concatenate(pieces)).astype(np.float64)
+    return np.unique(np.concatenate(pieces)).astype(np.float64)

@@ -11,7 +11,6 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.allan.estimators import Estimator, max_factor
-from imuchar.arrays import unique
 from imuchar.errors import InputError, RecordTooShortError
 
 TauSpec = Literal["octave", "decade", "all"] | int | Sequence[float] | npt.NDArray[np.float64]
@@ -65,7 +64,7 @@ def _factors(spec: TauSpec, m_max: int) -> npt.NDArray[np.int64]:
     if per_decade < 1:
         raise InputError(f"tau grid of {per_decade} points per decade; use at least 1")
     n = math.floor(per_decade * math.log10(m_max)) + 1
-    m = unique(np.round(10 ** (np.arange(n) / per_decade)).astype(np.int64))
+    m = np.unique(np.round(10 ** (np.arange(n) / per_decade)).astype(np.int64))
     return m[m <= m_max]
 
 
@@ -109,8 +108,8 @@ def tau_grid(
             raise InputError(f"explicit taus must be finite numbers, got {_fmt(requested)}")
         want = np.round(requested * rate_hz)
         keep = (want >= 1) & (want <= m_max)
-        dropped = unique(requested[~keep])
-        m = unique(want[keep].astype(np.int64))
+        dropped = np.unique(requested[~keep])
+        m = np.unique(want[keep].astype(np.int64))
         if m.size == 0:
             raise RecordTooShortError(
                 f"none of the taus {_fmt(requested)} s fits a record of {n_samples} samples at "

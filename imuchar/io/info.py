@@ -9,9 +9,9 @@ from typing import Literal
 
 import numpy as np
 
-from imuchar.arrays import output_step
 from imuchar.errors import ImucharError
 from imuchar.io.messages import IMU, IMU_TYPES, Parts, TopicInfo
+from imuchar.output_step import output_step
 from imuchar.records import SensorSeries, Timing
 
 
@@ -30,7 +30,7 @@ class TopicReport:
         Why the topic could not be read, when it could not.
     steps : tuple of (str, float or None)
         For IMU topics: each channel and the output step (LSB) its samples sit on, SI, or
-        None if they sit on none (:func:`imuchar.arrays.output_step`).
+        None if they sit on none (:func:`imuchar.output_step.output_step`).
     """
 
     info: TopicInfo

@@ -14,7 +14,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from imuchar import arrays
 from imuchar.errors import InputError, LogError
 from imuchar.records import Gap, Timing
 
@@ -351,7 +350,7 @@ def _nominal_period(periods: npt.NDArray[Any]) -> float:
     them; so the exact median is not needed (at 10^7 stamps the full one, a partition of a
     copy, cost 0.3 s).
     """
-    median = arrays.median(periods[:: max(1, periods.size >> 20)])
+    median = float(np.median(periods[:: max(1, periods.size >> 20)]))
     return _mean_within(periods, median, 0.05 * median)
 
 
@@ -390,7 +389,7 @@ def _rebase_resets(
     positive = sample[sample > 0]
     if positive.size == 0:
         return t, []
-    typical = arrays.median(positive)
+    typical = float(np.median(positive))
     back = np.flatnonzero(steps < -gap_factor * typical)
     back = back[back + _RESET_RUN < steps.size]
     if back.size > 100_000:  # stamps in no order at all, not a clock that was reset
@@ -452,7 +451,7 @@ def _regularity_notes(
     n_blocks = min(20, periods.size // 50)
     if n_blocks >= 2:
         blocks = np.array_split(periods, n_blocks)
-        medians = np.array([arrays.median(b) for b in blocks])
+        medians = np.array([float(np.median(b)) for b in blocks])
         first = medians[0]
         off = np.flatnonzero((medians > RATE_CHANGE * first) | (medians < first / RATE_CHANGE))
         if off.size and first > 0:

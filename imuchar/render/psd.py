@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Any
 
 from imuchar.notices import OptionNames, python_names
 from imuchar.psd import NoiseSpectrum

@@ -1,0 +1,36 @@
+"""The output step a channel's samples sit on: the LSB of the sensor's output times the scale
+of the log, which ``imuchar info`` reports per channel (:mod:`imuchar.io.info`) and the
+analysis reads among the departures from the noise model (:mod:`imuchar.departures`).
+
+A module of its own below both: the io layer and the analyses each need it, and neither may
+import the other's.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["output_step"]
+
+
+def output_step(y: npt.NDArray[np.float64], points: int = 20_000) -> float | None:
+    """The step the samples sit on (the LSB times the scale), or None.
+
+    On a strided subsample: the smallest difference between distinct values, refined, if
+    every difference is a whole multiple of it (within 1e-3 of a step) and the values span
+    at least 3 steps.
+    """
+    sub = y[:: max(1, y.size // points)]
+    values = np.unique(sub)
+    if values.size < 3:
+        return None
+    gaps = np.diff(values)
+    step = float(gaps.min())
+    if not step > 0 or (values[-1] - values[0]) < 3 * step:
+        return None
+    multiples = gaps / step
+    whole = np.round(multiples)
+    if np.max(np.abs(multiples - whole)) > 1e-3 or np.max(whole) > 1e4:
+        return None
+    return float(np.sum(gaps) / np.sum(whole))
