@@ -14,7 +14,7 @@ from typing import Any, Literal
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.errors import ImucharError, InputError, LogError, ReadInterrupted
+from imuchar.errors import ImucharError, InputError, LogError, OptionError, ReadInterrupted
 from imuchar.io.columns import ABSURD_VALUE
 from imuchar.io.files import watch_interrupts
 from imuchar.io.memory import check_memory
@@ -31,6 +31,7 @@ from imuchar.io.messages import (
 )
 from imuchar.io.scales import require_scale, require_sensor_unit
 from imuchar.io.timing import TimeAnalysis, analyse_time_ns, timing_warnings
+from imuchar.notices import Message, Notice, Option, notice, render, say
 from imuchar.records import SENSORS, ImuLog, LogSource, Sensor, SensorSeries
 
 TimeSource = Literal["header", "log"]
@@ -75,44 +76,55 @@ def choose_topics(
         found = by_name.get(name)
         if found is None:
             listing = ", ".join(_describe(t) for t in imu_like) or "no IMU topic"
-            raise InputError(f"{path}: no topic {name!r}; {option} takes one of: {listing}")
+            raise InputError(
+                say("{path}: no topic {name!r}; {option} takes one of: {listing}", path=path,
+                    name=name, option=Option(option), listing=listing)
+            )  # fmt: skip
         if found.msgtype not in allowed:
             raise InputError(
-                f"{path}: {name} is {found.msgtype}; {option} needs {' or '.join(allowed)}"
-            )
+                say("{path}: {name} is {msgtype}; {option} needs {allowed}", path=path,
+                    name=name, msgtype=found.msgtype, option=Option(option),
+                    allowed=" or ".join(allowed))
+            )  # fmt: skip
         return found
 
     if topic is not None and (gyro_topic or accel_topic):
-        raise InputError("--topic reads one sensor_msgs/Imu topic; with --gyro-topic or "
-                         "--accel-topic, leave --topic out")  # fmt: skip
+        raise InputError(
+            say("{topic} reads one sensor_msgs/Imu topic; with {gyro_topic} or {accel_topic}, "
+                "leave {topic} out", topic=Option("topic"), gyro_topic=Option("gyro_topic"),
+                accel_topic=Option("accel_topic"))
+        )  # fmt: skip
     if gyro_topic or accel_topic:
         wanted: list[_Wanted] = []
         if gyro_topic:
-            wanted.append(_Wanted(named(gyro_topic, "--gyro-topic", IMU_TYPES), ("gyro",)))
+            wanted.append(_Wanted(named(gyro_topic, "gyro_topic", IMU_TYPES), ("gyro",)))
         if accel_topic:
-            info = named(accel_topic, "--accel-topic", IMU_TYPES)
+            info = named(accel_topic, "accel_topic", IMU_TYPES)
             if wanted and wanted[0].topic.topic == info.topic:
                 return (_Wanted(info, ("gyro", "accel")),)
             wanted.append(_Wanted(info, ("accel",)))
         return tuple(wanted)
     if topic is not None:
-        return (_Wanted(named(topic, "--topic", (IMU,)), ("gyro", "accel")),)
+        return (_Wanted(named(topic, "topic", (IMU,)), ("gyro", "accel")),)
     imus = [t for t in imu_like if t.msgtype == IMU]
     if len(imus) == 1:
         return (_Wanted(imus[0], ("gyro", "accel")),)
     if len(imus) > 1:
         listing = "; ".join(_describe(t) for t in imus)
         raise InputError(
-            f"{path} has {len(imus)} sensor_msgs/Imu topics: {listing}; pass --topic "
-            f"{imus[0].topic} (or another of them)"
-        )
+            say("{path} has {n} sensor_msgs/Imu topics: {listing}; pass {topic} (or another of "
+                "them)", path=path, n=len(imus), listing=listing,
+                topic=Option("topic", imus[0].topic))
+        )  # fmt: skip
     vectors = [t for t in imu_like if t.msgtype == VECTOR3_STAMPED]
     if vectors:
         listing = "; ".join(_describe(t) for t in vectors)
         raise InputError(
-            f"{path} has no sensor_msgs/Imu topic but geometry_msgs/Vector3Stamped ones: "
-            f"{listing}; pass --gyro-topic NAME and/or --accel-topic NAME"
-        )
+            say("{path} has no sensor_msgs/Imu topic but geometry_msgs/Vector3Stamped ones: "
+                "{listing}; pass {gyro_topic} and/or {accel_topic}", path=path, listing=listing,
+                gyro_topic=Option("gyro_topic", "NAME", placeholder=True),
+                accel_topic=Option("accel_topic", "NAME", placeholder=True))
+        )  # fmt: skip
     listing = "; ".join(_describe(t) for t in by_name.values()) or "no topics at all"
     raise LogError(
         f"{path}: no sensor_msgs/Imu or geometry_msgs/Vector3Stamped topic (found {listing}); "
@@ -288,13 +300,13 @@ def _fill_in_parts(
         scale = container.size_bytes / max(1, parts[0].size_bytes)
         last = container.size_bytes - 1  # the bar closes at the end, when every part is in
 
-        def first() -> tuple[_Filled, list[str]]:
+        def first() -> tuple[_Filled, list[Notice]]:
             bar = lambda at: advance(min(int(at * scale), last))  # noqa: E731
             _fill(parts[0], infos, slots[0], log_times, bar)
             return _filled(slots[0]), parts[0].warnings
 
-        def later(k: int) -> Callable[[], tuple[_Filled, list[str]]]:
-            def read() -> tuple[_Filled, list[str]]:
+        def later(k: int) -> Callable[[], tuple[_Filled, list[Notice]]]:
+            def read() -> tuple[_Filled, list[Notice]]:
                 _fill(parts[k], infos, slots[k], log_times, lambda at: None)
                 return _filled(slots[k]), parts[k].warnings
 
@@ -375,6 +387,8 @@ def read_container(
 
     Raises
     ------
+    OptionError
+        A ``time`` or ``sensor`` that is not a choice.
     InputError, LogError
         See :func:`choose_topics`; undecodable messages; no messages on a topic; time that
         never advances; NaN or Inf samples.
@@ -405,13 +419,13 @@ def _wanted(
     ``sensor``), once the options are checked and the memory is known to suffice."""
     path = container.path
     if time not in ("header", "log"):
-        raise InputError(f"unknown time source {time!r}; use header or log")
+        raise OptionError("time", time, "not a choice", ("header", "log"))
     wanted = choose_topics(
         path, container.topics(), topic=topic, gyro_topic=gyro_topic, accel_topic=accel_topic
     )
     if sensor is not None:
         if sensor not in SENSORS:
-            raise InputError(f"--sensor {sensor!r}: use gyro or accel")
+            raise OptionError("sensor", sensor, "not a choice", SENSORS)
         wanted = tuple(_Wanted(w.topic, (sensor,)) for w in wanted if sensor in w.sensors)
         if not wanted:
             raise InputError(f"{path}: the chosen topics give no {sensor} samples")
@@ -495,7 +509,7 @@ def _log(
     """The ImuLog of the stores of a read: each topic's samples checked, their time analysed,
     and the readers' warnings with those of the checks."""
     path = container.path
-    warnings = list(container.warnings)  # the parts' are empty: _fill_in_parts
+    warnings: list[Notice] = list(container.warnings)  # the parts' are empty: _fill_in_parts
     series: dict[Sensor, SensorSeries] = {}
     time_source: TimeSource = time
     for w in wanted:
@@ -503,9 +517,11 @@ def _log(
         stamps, time_source = _stamps(path, name, store[name], time_source, warnings)
         vectors = [v[: store[name].size] for v in store[name].vectors]
         stamps, vectors = _drop_bad(path, name, stamps, vectors, warnings)
-        analysis = analyse_time_ns(stamps, label=f"{path}: {name}", hint=_hint(time, time_source))
-        warnings.extend(f"{name}: {line}" for line in analysis.notes)
-        warnings.extend(f"{name}: {line}" for line in timing_warnings(analysis.timing))
+        # analyse_time_ns takes its hint as text: the options in it are spelled as keywords
+        hint = render(_hint(time, time_source))
+        analysis = analyse_time_ns(stamps, label=f"{path}: {name}", hint=hint)
+        warnings.extend(_on_topic(name, line) for line in analysis.notes)
+        warnings.extend(_on_topic(name, line) for line in timing_warnings(analysis.timing))
         series.update(_series(w, analysis, vectors, scales))
     topic_text = ", ".join(f"{s}={w.topic.topic}" for w in wanted for s in w.sensors)
     if len(wanted) == 1:
@@ -520,14 +536,16 @@ def _header_usable(got: _Growing) -> bool:
 
 
 def _stamps(
-    path: str, name: str, got: _Growing, time_source: TimeSource, warnings: list[str]
+    path: str, name: str, got: _Growing, time_source: TimeSource, warnings: list[Notice]
 ) -> tuple[npt.NDArray[np.int64], TimeSource]:
     """The stamps of topic ``name``: its header stamps, or its log times where the header
     stamps are all zero (a warning, and ``time_source`` becomes ``log``) or were not asked
     for.  The store lets both arrays go."""
     if got.size == 0:
-        raise LogError(f"{path}: topic {name} has no messages; record the IMU, or choose "
-                       "another topic with --topic")  # fmt: skip
+        raise LogError(
+            say("{path}: topic {name} has no messages; record the IMU, or choose another topic "
+                "with {topic}", path=path, name=name, topic=Option("topic"))
+        )  # fmt: skip
     if got.size == 1:
         raise LogError(f"{path}: topic {name} has a single message; an analysis needs many "
                        "(minutes of them): record for longer")  # fmt: skip
@@ -536,9 +554,12 @@ def _stamps(
     if usable:
         assert header is not None
         return header[: got.size], time_source
-    assert log is not None  # kept until a non-zero header stamp, or for --time log
+    assert log is not None  # kept until a non-zero header stamp, or for time="log"
     if header is not None:
-        warnings.append(f"{name}: every header.stamp is zero; using the log time instead")
+        warnings.append(
+            notice("read.stamps_zero", "{topic}: every header.stamp is zero; using the log time "
+                   "instead", topic=name)
+        )  # fmt: skip
         time_source = "log"
     return log[: got.size], time_source
 
@@ -548,7 +569,7 @@ def _drop_bad(
     name: str,
     stamps: npt.NDArray[np.int64],
     vectors: list[npt.NDArray[np.float64]],
-    warnings: list[str],
+    warnings: list[Notice],
 ) -> tuple[npt.NDArray[np.int64], list[npt.NDArray[np.float64]]]:
     """The messages of topic ``name`` without those whose values are NaN, Inf or absurd
     (each kind a warning); a LogError if nothing, or a single message, is left."""
@@ -572,29 +593,38 @@ def _drop_bad(
         )
     if bad.any():
         warnings.append(
-            f"{name}: dropped {int(bad.sum())} messages with NaN or Inf values (the "
-            f"first is message {int(np.argmax(bad))}); they count as missing samples "
-            "(gaps)"
-        )
+            notice("read.nonfinite_dropped", "{topic}: dropped {count} messages with NaN or Inf "
+                   "values (the first is message {first}); they count as missing samples (gaps)",
+                   topic=name, count=int(bad.sum()), first=int(np.argmax(bad)))
+        )  # fmt: skip
     if absurd.any():
         k = int(np.argmax(absurd))
         worst = float(values[k][np.argmax(np.abs(values[k]))])
         warnings.append(
-            f"{name}: dropped {int(absurd.sum())} messages with values beyond "
-            f"{ABSURD_VALUE:g} in size (the first is message {k}, {worst:.3g}): damaged "
-            "data, no IMU measures that; they count as missing samples (gaps)"
-        )
+            notice("read.absurd_dropped", "{topic}: dropped {count} messages with values beyond "
+                   "{limit:g} in size (the first is message {first}, {worst:.3g}): damaged data, "
+                   "no IMU measures that; they count as missing samples (gaps)", topic=name,
+                   count=int(absurd.sum()), limit=ABSURD_VALUE, first=k, worst=worst)
+        )  # fmt: skip
     keep = ~(bad | absurd)
     return stamps[keep], [v[keep] for v in vectors]
 
 
-def _hint(time: TimeSource, time_source: TimeSource) -> str:
+def _hint(time: TimeSource, time_source: TimeSource) -> Message:
     """What to try when the stamps of a topic cannot be analysed."""
     if time == "header" and time_source == "header":
-        return "try --time log (the receive time)"
+        return say("try {time} (the receive time)", time=Option("time", "log"))
     if time == "header":  # fell back to the log time
-        return "and every header.stamp is zero: the log holds no usable time"
-    return "try --time header (the sensor's stamps)"
+        return say("and every header.stamp is zero: the log holds no usable time")
+    return say("try {time} (the sensor's stamps)", time=Option("time", "header"))
+
+
+def _on_topic(topic: str, line: Notice | str) -> Notice:
+    """A warning of the time analysis said of ``topic``: ``/imu: ...``."""
+    if isinstance(line, str):  # the time analysis's notes as text: one code for them all
+        return notice("timing.note", "{topic}: {text}", topic=topic, text=line)
+    return Notice("{topic}: " + line.template, {**line.fields, "topic": topic}, line.code,
+                  line.channel)  # fmt: skip
 
 
 def _series(

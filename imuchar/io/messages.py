@@ -17,6 +17,8 @@ from typing import Any, Literal, Protocol, TypeVar
 import numpy as np
 import numpy.typing as npt
 
+from imuchar.notices import Notice
+
 #: Message encodings: ROS 2 CDR (``cdr``, as MCAP's ``cdr`` and rosbag2 store it) or ROS 1.
 MessageEncoding = Literal["cdr", "ros1"]
 
@@ -148,9 +150,10 @@ class Container(Protocol):
         ``mcap``, ``ros1`` or ``ros2`` (as in :attr:`imuchar.records.LogSource.format`).
     size_bytes : int
         Size of the file(s), for a progress bar.
-    warnings : list of str
-        One line each about damage met so far (a chunk that failed its CRC and was skipped, a
-        file cut short: what was lost, in messages or in time).  Filled while reading.
+    warnings : list of Notice
+        One each about damage met so far (a chunk that failed its CRC and was skipped, a file
+        cut short: what was lost, in messages or in time; codes ``damage.*``) and what else
+        the reader noted.  Filled while reading.
     skips_log_times : bool
         Whether ``batches(..., log_times=False)`` leaves the log times zero.
     """
@@ -158,7 +161,7 @@ class Container(Protocol):
     path: str
     format: str
     size_bytes: int
-    warnings: list[str]
+    warnings: list[Notice]
     skips_log_times: bool
 
     def topics(self) -> tuple[TopicInfo, ...]:

@@ -188,7 +188,7 @@ def test_a_damaged_chunk_in_a_later_part_gives_the_same_warning(tmp_path: Path) 
     damaged = tmp_path / "crc.mcap"
     damaged.write_bytes(bytes(data))
     one, many = read_log(damaged, processes=1), read_log(damaged, processes=2)
-    assert any(f"the chunk at byte {start} failed its CRC" in w for w in one.warnings)
+    assert any(f"the chunk at byte {start} failed its CRC" in str(w) for w in one.warnings)
     _assert_same(one, many)
 
 
@@ -259,7 +259,7 @@ def test_damage_in_a_part_gives_the_warnings_of_a_read_in_one_piece(tmp_path: Pa
     # what a part alone could not say: the last time read before it, the clock of the file
     for damaged, said in ((body, "; messages after 0:07."), (crc, "skipped 48 messages (0:07.")):
         one, many = read_log(damaged, processes=1), read_log(damaged, processes=2)
-        assert said in one.warnings[0]
+        assert said in str(one.warnings[0])
         _assert_same(one, many)
 
 

@@ -86,7 +86,7 @@ def test_a_file_cut_short_gives_its_intact_prefix(
     assert 0.05 * 6000 < k <= 6000
     # The samples read are the first k of the truth: nothing invented, nothing reordered.
     np.testing.assert_allclose(gyro(got), gyro(truth)[:k], rtol=1e-9, atol=0)
-    assert any(p in w for p in phrase for w in got.warnings), got.warnings
+    assert any(p in str(w) for p in phrase for w in got.warnings), got.warnings
 
 
 @pytest.mark.parametrize("fmt", FORMATS)

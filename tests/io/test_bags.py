@@ -83,7 +83,7 @@ def test_separate_gyro_and_accel_topics_at_different_rates(tmp_path: Path) -> No
     path = write_log(mixed, tmp_path / "rs.mcap", gyro_topic="/gyro", accel_topic="/accel")
     with pytest.raises(InputError, match="geometry_msgs/Vector3Stamped") as info:
         read_log(path)
-    assert "--gyro-topic" in str(info.value)
+    assert "pass gyro_topic=NAME and/or accel_topic=NAME" in str(info.value)
     back = read_log(path, ReadOptions(gyro_topic="/gyro", accel_topic="/accel"))
     assert back.gyro is not None and back.accel is not None
     assert back.gyro.timing.rate_hz == pytest.approx(200.0, rel=1e-8)
@@ -101,7 +101,7 @@ def test_topic_choice_lists_candidates(tmp_path: Path) -> None:
         read_log(path, ReadOptions(gyro_topic="/nope"))
     with pytest.raises(InputError, match="needs sensor_msgs/msg/Imu"):
         read_log(path, ReadOptions(topic="/g"))
-    with pytest.raises(InputError, match="--topic reads one"):
+    with pytest.raises(InputError, match=r"topic reads one .*; with gyro_topic or accel_topic"):
         read_log(path, ReadOptions(topic="/g", gyro_topic="/g"))
     with pytest.raises(InputError, match="time_column applies to CSV and Parquet"):
         read_log(path, ReadOptions(gyro_topic="/g", accel_topic="/a", time_column="t"))
@@ -144,7 +144,8 @@ def test_messy_stamps_are_sorted_deduplicated_and_gaps_found(tmp_path: Path) -> 
     assert tm.n_out_of_order == 1 and tm.n_duplicates == 1
     assert len(tm.gaps) == 1 and tm.gaps[0].missing == 50  # 0.51 s between two samples
     assert np.all(np.diff(back.gyro.time_s) > 0)
-    assert any("gap" in w for w in back.warnings) and any("sorted" in w for w in back.warnings)
+    texts = [str(w) for w in back.warnings]
+    assert any("gap" in w for w in texts) and any("sorted" in w for w in texts)
     result = CliRunner().invoke(cli, ["info", str(path)])
     assert result.exit_code == 0, result.output
     assert "1 out of order, 1 duplicated, 1 gap(s)" in result.stdout
@@ -216,7 +217,8 @@ def test_header_stamps_all_zero_fall_back_to_log_time(tmp_path: Path) -> None:
         writer.finish()
     log = read_log(path)
     assert log.source.time_source == "log"
-    assert any("every header.stamp is zero" in w for w in log.warnings)
+    assert any("every header.stamp is zero" in str(w) for w in log.warnings)
+    assert [w.fields["topic"] for w in log.warnings if w.code == "read.stamps_zero"] == ["/imu"]
     assert log.gyro is not None and log.gyro.timing.rate_hz == pytest.approx(200.0)
 
 
@@ -231,7 +233,8 @@ def test_nan_messages_are_dropped_as_missing_samples(tmp_path: Path, suffix: str
     back = read_log(write_log(broken, tmp_path / f"nan{suffix}"))
     assert back.gyro is not None and back.gyro.data.shape == (2000 - 11, 3)
     assert np.isfinite(back.gyro.data).all()
-    text = " ".join(back.warnings)
+    text = " ".join(str(w) for w in back.warnings)
+    assert "read.nonfinite_dropped" in [w.code for w in back.warnings]
     assert "dropped 11 messages with NaN or Inf values (the first is message 300)" in text
     gaps = back.gyro.timing.gaps
     assert [g.index for g in gaps] == [300] and gaps[0].missing == 10
@@ -255,7 +258,7 @@ def test_sqlite3_bag_with_zero_header_stamps_is_read_again_with_its_log_times(
             writer.write(conn, t, _unstamped_imu(store, rng))
     log = read_log(path)
     assert log.source.time_source == "log"
-    assert [w for w in log.warnings if "every header.stamp is zero" in w] == [
+    assert [str(w) for w in log.warnings if w.code == "read.stamps_zero"] == [
         "/imu: every header.stamp is zero; using the log time instead"
     ]
     assert log.gyro is not None and log.gyro.timing.rate_hz == pytest.approx(250.0)

@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.errors import LogError, LogFormatError
-from imuchar.io.damage import Damage
+from imuchar.io.damage import Damage, in_file
 from imuchar.io.files import require_file
 from imuchar.io.mcap.records import (
     CHANNEL,
@@ -43,6 +43,7 @@ from imuchar.io.mcap.records import (
 )
 from imuchar.io.mcap.walk import FileView, FileWalk
 from imuchar.io.messages import RawBatch, TopicInfo, even_runs, normalise_type, part_topics
+from imuchar.notices import Notice, notice
 
 __all__ = ["McapContainer"]
 
@@ -76,7 +77,7 @@ class McapContainer:
         file = require_file(path)
         self.path = str(path)
         self.size_bytes = self._file_bytes = file.stat().st_size
-        self.warnings: list[str] = []
+        self.warnings: list[Notice] = []
         self._name = file.name
         self._summary: Summary | None = None
         self._topics: tuple[TopicInfo, ...] | None = None
@@ -211,8 +212,8 @@ class McapContainer:
 
     # -- summary ---------------------------------------------------------------------------
 
-    def _warn(self, text: str) -> None:
-        line = f"{self._name}: {text}"
+    def _warn(self, said: Notice) -> None:
+        line = in_file(self._name, said)
         if line not in self.warnings:
             self.warnings.append(line)
 
@@ -253,18 +254,27 @@ class McapContainer:
         if start == 0:
             return Summary(footer_at, footer=True)
         if not len(MAGIC) < start <= footer_at:
-            self._warn(f"the footer points to a summary at byte {start}; read the file linearly")
+            self._warn(
+                notice("damage.summary_pointer", "the footer points to a summary at byte {at}; "
+                       "read the file linearly", at=start)
+            )  # fmt: skip
             return Summary(footer_at, footer=True)
         file.seek(start)
         data = file.read(footer_at - start)
         if crc and crc32(tail[:25], crc32(data)) != crc:
-            self._warn("the summary section failed its CRC; read the file linearly instead")
+            self._warn(
+                notice("damage.summary_crc",
+                       "the summary section failed its CRC; read the file linearly instead")
+            )  # fmt: skip
             return Summary(footer_at, footer=True)  # the walk stops at the data-end record
         summary = Summary(start, footer=True)
         try:
             self._fill_summary(summary, memoryview(data))
         except Damage as exc:
-            self._warn(f"the summary section is damaged ({exc}); read the file linearly instead")
+            self._warn(
+                notice("damage.summary", "the summary section is damaged ({problem}); read the "
+                       "file linearly instead", problem=str(exc))
+            )  # fmt: skip
             return Summary(footer_at, footer=True)
         return summary
 

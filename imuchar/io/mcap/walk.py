@@ -42,6 +42,7 @@ from imuchar.io.mcap.records import (
     u64_at,
     walk_records,
 )
+from imuchar.notices import Notice
 
 _I64 = npt.NDArray[np.int64]
 
@@ -130,7 +131,7 @@ class FileWalk:
         *,
         schemas: dict[int, Schema],
         channels: dict[int, Channel],
-        warn: Callable[[str], None],
+        warn: Callable[[Notice], None],
     ) -> None:
         self.schemas, self.channels, self.report = schemas, channels, warn
         self.summary = summary
@@ -138,12 +139,14 @@ class FileWalk:
         stats = summary.statistics if summary.ok else None
         self.t0_ns: int | None = stats.start_ns if stats and stats.message_count else None
         self.last_ns: int | None = None
-        self.damaged: list[str] = []
+        self.damaged: list[Notice] = []
         self.by_offset = {ci.offset: ci for ci in summary.chunks} if summary.ok else {}
 
-    def warn(self, text: str) -> None:
-        self.damaged.append(text)
-        self.report(text)
+    def warn(self, code: str, template: str, /, **fields: object) -> None:
+        """A notice of damage (``code``, ``template`` and its ``fields``) to the container."""
+        said = Notice(template, fields, code)
+        self.damaged.append(said)
+        self.report(said)
 
     def clock(self, ns: int) -> str:
         return _clock(ns, ns if self.t0_ns is None else self.t0_ns)
@@ -189,9 +192,9 @@ class FileWalk:
                     self.channels.setdefault(channel.id, channel)
             except Damage as exc:
                 self.warn(
-                    f"a {('schema', 'channel')[opcode - SCHEMA]} at byte {pos} is damaged"
-                    f" ({exc}); skipped it"
-                )
+                    "damage.record", "a {kind} at byte {at} is damaged ({problem}); skipped it",
+                    kind=("schema", "channel")[opcode - SCHEMA], at=pos, problem=str(exc),
+                )  # fmt: skip
 
     def skippable(self, pos: int, length: int) -> bool:
         """Whether the chunk index says this chunk holds only channels that are not wanted."""
@@ -222,9 +225,10 @@ class FileWalk:
                     self.lost_tail(pos, opcode)
                     return
                 self.warn(
-                    f"the record at byte {pos} claims {length} bytes, more than the file holds; "
-                    f"skipped bytes {pos}-{resumed}" + self.between(view, resumed)
-                )
+                    "damage.skipped", "the record at byte {at} claims {length} bytes, more than "
+                    "the file holds; skipped bytes {at}-{resumed}{lost}", at=pos, length=length,
+                    resumed=resumed, lost=self.between(view, resumed),
+                )  # fmt: skip
                 pos = resumed
                 continue
             if opcode == MESSAGE:
@@ -241,21 +245,23 @@ class FileWalk:
                     break
         if not self.summary.footer and not self.damaged and end == self.summary.data_end:
             if data_end_seen:
-                self.warn("the file has no footer (cut short after its data); all messages read")
+                self.warn(
+                    "damage.no_footer",
+                    "the file has no footer (cut short after its data); all messages read",
+                )
             else:
                 last = "the start" if self.last_ns is None else self.clock(self.last_ns)
                 self.warn(
-                    f"the file ends at byte {end} without its data-end record or footer (cut "
-                    f"short): messages after {last} may be lost"
-                )
+                    "damage.truncated", "the file ends at byte {at} without its data-end record "
+                    "or footer (cut short): messages after {last} may be lost", at=end, last=last,
+                )  # fmt: skip
 
     def lost_tail(self, pos: int, opcode: int | None) -> None:
         """The file ends (or is damaged for good) inside the record at ``pos``."""
         what = "the header of a record" if opcode is None else f"a {KIND.get(opcode, 'record')}"
         where = "is damaged from" if self.summary.footer else "ends inside"
-        self.warn(
-            f"the file {where} {what} at byte {pos}; read nothing after it{self.since_last()}"
-        )
+        self.warn("damage.tail_lost", "the file {where} {what} at byte {at}; read nothing after "
+                  "it{lost}", where=where, what=what, at=pos, lost=self.since_last())  # fmt: skip
 
     def cut_chunk(self, view: FileView, pos: int, end: int) -> Iterator[Group]:
         """What can be recovered of a chunk that the end of the file cuts short."""
@@ -286,9 +292,12 @@ class FileWalk:
             problem = str(walk.problem).format(at=f"byte {pos}")
             resumed = self.resync(view, pos + 1, end)
             if resumed is None:
-                self.warn(f"{problem}; read nothing after it{self.since_last()}")
+                self.warn("damage.tail_lost", "{problem}; read nothing after it{lost}",
+                          problem=problem, lost=self.since_last())  # fmt: skip
                 return end
-            self.warn(f"{problem}; skipped bytes {pos}-{resumed}{self.between(view, resumed)}")
+            self.warn("damage.skipped", "{problem}; skipped bytes {at}-{resumed}{lost}",
+                      problem=problem, at=pos, resumed=resumed,
+                      lost=self.between(view, resumed))  # fmt: skip
             return resumed
         group = self.keep(data, walk.messages, base + walk.stop)
         if group is not None:
@@ -329,7 +338,8 @@ class FileWalk:
             stored = c.uint(8)
             raw = c.take(min(stored, c.end - c.pos) if cut else stored)
         except Damage as exc:
-            self.warn(f"the chunk at byte {pos} is damaged ({exc}); skipped it" + self.since_last())
+            self.warn("damage.chunk", "the chunk at byte {at} is damaged ({problem}); skipped "
+                      "it{lost}", at=pos, problem=str(exc), lost=self.since_last())  # fmt: skip
             return None
         if self.t0_ns is None:
             self.t0_ns = start_ns
@@ -338,16 +348,20 @@ class FileWalk:
         try:
             records = decompress(compression, raw, size, cut)
         except Damage as exc:
-            self.warn(f"the chunk at byte {pos} is unreadable: {exc}; skipped {lost} ({span})")
+            self.warn("damage.chunk_unreadable", "the chunk at byte {at} is unreadable: "
+                      "{problem}; skipped {lost} ({span})", at=pos, problem=str(exc), lost=lost,
+                      span=str(span))  # fmt: skip
             return None
         if not cut and len(records) != size:
             self.warn(
-                f"the chunk at byte {pos} holds {len(records)} bytes, not the {size} its header "
-                f"says; skipped {lost} ({span})"
-            )
+                "damage.chunk_size", "the chunk at byte {at} holds {got} bytes, not the {size} "
+                "its header says; skipped {lost} ({span})", at=pos, got=len(records), size=size,
+                lost=lost, span=str(span),
+            )  # fmt: skip
             return None
         if crc and not cut and crc32(records) != crc:
-            self.warn(f"the chunk at byte {pos} failed its CRC; skipped {lost} ({span})")
+            self.warn("damage.chunk_crc", "the chunk at byte {at} failed its CRC; skipped {lost} "
+                      "({span})", at=pos, lost=lost, span=str(span))  # fmt: skip
             return None
         walk = walk_records(records, 0, len(records), hints, False)
         self.register(records, walk.others)
@@ -356,15 +370,17 @@ class FileWalk:
             kept = walk.messages.size
             tail = (end_ns - (self.last_ns if kept and self.last_ns else start_ns)) * 1e-9
             self.warn(
-                f"the file ends inside the chunk at byte {pos} ({span}): kept {kept} of its "
-                f"messages, the last {tail:.1f} s were lost"
-            )
+                "damage.truncated", "the file ends inside the chunk at byte {at} ({span}): kept "
+                "{kept} of its messages, the last {tail_s:.1f} s were lost", at=pos,
+                span=str(span), kept=kept, tail_s=tail,
+            )  # fmt: skip
         elif walk.problem is not None:
             self.warn(
-                f"the chunk at byte {pos} is damaged inside "
-                f"({walk.problem.format(at=f'byte {walk.stop} of its records')}); kept the "
-                f"{walk.messages.size} messages before it ({span})"
-            )
+                "damage.chunk_inside", "the chunk at byte {at} is damaged inside ({problem}); "
+                "kept the {kept} messages before it ({span})", at=pos,
+                problem=walk.problem.format(at=f"byte {walk.stop} of its records"),
+                kept=walk.messages.size, span=str(span),
+            )  # fmt: skip
         return group
 
     def resync(self, view: FileView, start: int, end: int) -> int | None:

@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.errors import LogError, LogFormatError
-from imuchar.io.damage import Damage
+from imuchar.io.damage import Damage, in_file
 from imuchar.io.files import require_file
 from imuchar.io.messages import (
     Container,
@@ -39,6 +39,7 @@ from imuchar.io.ros1.records import (
     uint_field,
     walk_chunks,
 )
+from imuchar.notices import Notice, notice
 
 __all__ = ["Ros1BagContainer"]
 
@@ -98,7 +99,7 @@ class Ros1BagContainer:
 
     def __init__(self, path: str | os.PathLike[str]) -> None:
         self.path = str(path)
-        self.warnings: list[str] = []
+        self.warnings: list[Notice] = []
         self.size_bytes = self._file_bytes = require_file(path).stat().st_size
         with self._open() as file:
             head = file.read(len(MAGIC))
@@ -192,7 +193,7 @@ class Ros1BagContainer:
         else:
             expected = sum(info.counts.get(c, 0) for info in self._infos(summary) for c in wanted)
         if read == 0 and expected > 0:
-            said = self.warnings[-1].removeprefix(f"{self.path}: ") if self.warnings else ""
+            said = str(self.warnings[-1]).removeprefix(f"{self.path}: ") if self.warnings else ""
             raise LogError(
                 f"{self.path}: none of the {expected} messages of {', '.join(sorted(topics))} "
                 f"is readable ({said}); the file is too damaged to read: use another copy"
@@ -206,7 +207,8 @@ class Ros1BagContainer:
         except OSError as exc:
             raise LogError(f"{self.path}: cannot open ({exc.strerror or exc}); check it") from exc
 
-    def _warn(self, line: str) -> None:
+    def _warn(self, said: Notice) -> None:
+        line = in_file(self.path, said)
         if line not in self.warnings:
             self.warnings.append(line)
 
@@ -235,25 +237,29 @@ class Ros1BagContainer:
             announced = uint_field(h, f, "chunk_count", 4)
             encrypted = "encryptor" in f and field_value(h, f, "encryptor")
         except Damage as exc:
-            why = f"its bag header is damaged ({exc})"
+            why = notice("damage.bag_header", "its bag header is damaged ({problem})",
+                         problem=str(exc))  # fmt: skip
         else:
             if encrypted:
                 raise LogFormatError(f"{self.path}: an encrypted bag; decrypt it with ROS first")
             if index_pos == 0:
-                why = (
-                    "it has no index (index_pos is 0: the recording was not closed; "
-                    "`rosbag reindex` rebuilds it)"
-                )
+                why = notice("damage.index_missing", "it has no index (index_pos is 0: the "
+                             "recording was not closed; `rosbag reindex` rebuilds it)")  # fmt: skip
             elif index_pos > size:
-                why = f"it is cut short (its index should start at byte {index_pos})"
+                why = notice("damage.truncated", "it is cut short (its index should start at "
+                             "byte {index_pos})", index_pos=index_pos)  # fmt: skip
                 cut_short = True
             else:
                 try:
                     conns, infos = read_index(file, size, index_pos, conn_count, announced)
                     return self._indexed_summary(file, conns, infos)
                 except Damage as exc:
-                    why = f"its index is damaged or cut ({exc})"
-        self._warn(f"{self.path}: {why}; reading its chunks one by one from the start")
+                    why = notice("damage.index", "its index is damaged or cut ({problem})",
+                                 problem=str(exc))  # fmt: skip
+        self._warn(
+            Notice(why.template + "; reading its chunks one by one from the start", why.fields,
+                   why.code)
+        )  # fmt: skip
         summary = self._walked_summary(file)
         return replace(summary, announced_chunks=announced, cut_short=cut_short)
 
@@ -344,9 +350,10 @@ class Ros1BagContainer:
             ]
             if len(same) < len(group):
                 self._warn(
-                    f"{self.path}: topic {topic} has connections of other types than "
-                    f"{group[0].msgtype}; only those of {group[0].msgtype} are read"
-                )
+                    notice("read.mixed_types", "topic {topic} has connections of other types "
+                           "than {msgtype}; only those of {msgtype} are read", topic=topic,
+                           msgtype=group[0].msgtype)
+                )  # fmt: skip
             have = [stats[c.conn] for c in same if c.conn in stats]
             topic_conns[topic] = tuple(c.conn for c in same)
             topics.append(
@@ -363,9 +370,9 @@ class Ros1BagContainer:
         orphans = sum(n for c, (n, _, _) in stats.items() if c not in conns)
         if orphans:
             self._warn(
-                f"{self.path}: {orphans} messages belong to connections whose connection record "
-                "is lost; they are skipped"
-            )
+                notice("damage.orphans", "{count} messages belong to connections whose "
+                       "connection record is lost; they are skipped", count=orphans)
+            )  # fmt: skip
         origin = min((s[1] for s in stats.values()), default=None)
         return _Summary(conns, infos, 0, False, tuple(topics), topic_conns, origin)
 
@@ -444,10 +451,11 @@ class Ros1BagContainer:
         missing = summary.announced_chunks - seen
         if (tail_lost or summary.cut_short) and missing > 0 and seen:
             self._warn(
-                f"{self.path}: its header announces {summary.announced_chunks} chunks and the "
-                f"file holds {seen}: about {round(missing * read / seen)} more messages lost "
-                f"{self._span(summary, last)}"
-            )
+                notice("damage.chunks_missing", "its header announces {announced} chunks and "
+                       "the file holds {seen}: about {lost} more messages lost {span}",
+                       announced=summary.announced_chunks, seen=seen,
+                       lost=round(missing * read / seen), span=self._span(summary, last))
+            )  # fmt: skip
 
     def _span(self, summary: _Summary, after: int | None, before: int | None = None) -> str:
         """``after 1.250 s into the log`` and the like, from log times in ns."""
@@ -465,9 +473,10 @@ class Ros1BagContainer:
         """Warn about a damaged chunk: ``said`` messages were lost, ``span`` says when."""
         names = ", ".join(sorted(set(wanted.values())))
         self._warn(
-            f"{self.path}: the chunk at byte {pos} is damaged ({problem}): {said} messages of "
-            f"{names} lost {span}"
-        )
+            notice("damage.chunk", "the chunk at byte {at} is damaged ({problem}): {lost} "
+                   "messages of {topics} lost {span}", at=pos, problem=problem, lost=said,
+                   topics=names, span=span)
+        )  # fmt: skip
 
     def _skips(
         self,
@@ -482,15 +491,17 @@ class Ros1BagContainer:
         for skip in skips:
             if skip.end >= self._file_bytes:
                 self._warn(
-                    f"{self.path}: the file ends inside a record at byte {skip.start} "
-                    f"({skip.reason}); what followed it is lost"
-                )
+                    notice("damage.tail_lost", "the file ends inside a record at byte {at} "
+                           "({problem}); what followed it is lost", at=skip.start,
+                           problem=skip.reason)
+                )  # fmt: skip
                 continue
             self._warn(
-                f"{self.path}: bytes {skip.start}-{skip.end} skipped ({skip.reason}): about "
-                f"{round((skip.end - skip.start) * per_byte)} messages lost "
-                f"{self._span(summary, before, after)}"
-            )
+                notice("damage.skipped", "bytes {at}-{resumed} skipped ({problem}): about {lost} "
+                       "messages lost {span}", at=skip.start, resumed=skip.end,
+                       problem=skip.reason, lost=round((skip.end - skip.start) * per_byte),
+                       span=self._span(summary, before, after))
+            )  # fmt: skip
 
 
 def _split(

@@ -48,6 +48,7 @@ from imuchar.io.ros2.sqlite import (
     rows_until_error,
     split_page,
 )
+from imuchar.notices import Notice, notice
 
 if TYPE_CHECKING:
     from imuchar.io.mcap.container import McapContainer
@@ -92,9 +93,10 @@ class Ros2BagContainer:
         ``"ros2"``.
     size_bytes : int
         Size of the storage files, bytes.
-    warnings : list of str
-        One line each: a missing ``metadata.yaml``, missing or damaged storage files, and how
-        many messages were lost to the damage.
+    warnings : list of Notice
+        One each: a missing ``metadata.yaml``, missing or damaged storage files, and how many
+        messages were lost to the damage (codes ``damage.*``); a write-ahead log read too
+        (``read.wal``).
 
     Raises
     ------
@@ -119,7 +121,7 @@ class Ros2BagContainer:
 
     def __init__(self, path: str | os.PathLike[str], *, page_rows: int = PAGE_ROWS) -> None:
         self.path = str(path)
-        self.warnings: list[str] = []
+        self.warnings: list[Notice] = []
         if isinstance(page_rows, bool) or not isinstance(page_rows, int) or page_rows < 1:
             raise InputError(f"page_rows must be a positive integer; got {page_rows!r}")
         self._page_rows = page_rows
@@ -158,7 +160,10 @@ class Ros2BagContainer:
             except LogError as exc:
                 if not files:
                     raise LogError(f"{exc}; and no .db3 or .mcap file is beside it") from exc
-                self._warn(f"{exc}; reading the {len(files)} storage file(s) without it")
+                self._warn(
+                    notice("damage.metadata", "{problem}; reading the {count} storage file(s) "
+                           "without it", problem=str(exc), count=len(files))
+                )  # fmt: skip
                 return BagLayout(files)
             present = tuple(f for f in layout.files if f.path.is_file())
             lost = [f.path.name for f in layout.files if not f.path.is_file()]
@@ -169,22 +174,32 @@ class Ros2BagContainer:
                 )
             if lost:
                 self._warn(
-                    f"{target}: {', '.join(lost)} listed in {METADATA} missing; their "
-                    "messages are lost"
-                )
+                    notice("damage.files_missing", "{folder}: {files} listed in metadata.yaml "
+                           "missing; their messages are lost", folder=str(target),
+                           files=", ".join(lost))
+                )  # fmt: skip
             return dataclasses.replace(layout, files=present)
         if not files:
             raise not_a_bag(target)
         kinds = " and ".join(sorted({f.path.suffix for f in files}))
         self._warn(
-            f"{target}: no {METADATA}; reading its {len(files)} {kinds} file(s) without "
-            "it, counts and times from the files (ros2 bag reindex rebuilds it)"
-        )
+            notice("damage.metadata_missing", "{folder}: no metadata.yaml; reading its {count} "
+                   "{kinds} file(s) without it, counts and times from the files (ros2 bag "
+                   "reindex rebuilds it)", folder=str(target), count=len(files), kinds=kinds)
+        )  # fmt: skip
         return BagLayout(files)
 
-    def _warn(self, line: str) -> None:
-        if line not in self.warnings:
-            self.warnings.append(line)
+    def _warn(self, said: Notice) -> None:
+        if said not in self.warnings:
+            self.warnings.append(said)
+
+    def _failed(self, file: StorageFile, exc: Exception) -> Notice:
+        """The warning of a storage file that ``exc`` stopped: a :class:`Damage` met in it,
+        or the error of its reader (which names the file)."""
+        if isinstance(exc, Damage):
+            return notice("damage.file", "{file}: {problem}", file=str(file.path),
+                          problem=str(exc))  # fmt: skip
+        return notice("damage.file", "{problem}", problem=str(exc))
 
     def _readable(self, file: StorageFile) -> Path:
         """The path to read ``file`` at: itself, or a copy in a scratch folder.
@@ -213,12 +228,19 @@ class Ros2BagContainer:
                 try:
                     zstandard.ZstdDecompressor().copy_stream(src, dst)
                 except zstandard.ZstdError as exc:
-                    self._warn(f"{file.path}: zstd decompression stopped ({exc}); the rest is lost")
+                    self._warn(
+                        notice("damage.decompression", "{file}: zstd decompression stopped "
+                               "({problem}); the rest is lost", file=str(file.path),
+                               problem=str(exc))
+                    )  # fmt: skip
         if file.storage != "sqlite3":
             return path
         wal = path.with_name(path.name + "-wal")
         if wal.is_file() and wal.stat().st_size:  # read it through a copy, not to touch the bag
-            self._warn(f"{file.path}: read with {wal.name}, the write-ahead log the recorder left")
+            self._warn(
+                notice("read.wal", "{file}: read with {wal}, the write-ahead log the recorder "
+                       "left", file=str(file.path), wal=wal.name)
+            )  # fmt: skip
             copy = self._scratch_path(file, "wal")
             shutil.copyfile(path, copy)
             shutil.copyfile(wal, copy.with_name(copy.name + "-wal"))
@@ -226,7 +248,10 @@ class Ros2BagContainer:
             return copy
         cut = cut_short(path)
         if cut is not None:
-            self._warn(f"{file.path}: cut short, {cut}; it was not closed or not copied whole")
+            self._warn(
+                notice("damage.truncated", "{file}: cut short, {cut}; it was not closed or not "
+                       "copied whole", file=str(file.path), cut=str(cut))
+            )  # fmt: skip
             if cut.size % cut.page_size:
                 whole = self._scratch_path(file, "whole")
                 copy_prefix(path, whole, cut.size - cut.size % cut.page_size)
@@ -235,7 +260,7 @@ class Ros2BagContainer:
 
     def _connect(self, file: StorageFile) -> sqlite3.Connection:
         if file.path.stat().st_size == 0:  # sqlite would take it for a new, empty database
-            raise Damage(self._damage_line(file, "the file is empty (0 bytes)"))
+            raise Damage("the file is empty (0 bytes)")
         path = self._readable(file)
         return open_db(path, path in self._journaled)
 
@@ -270,13 +295,13 @@ class Ros2BagContainer:
         layout = self._layout
         merged: dict[str, TopicInfo] = {t.topic: t for t in layout.topics}
         counted: dict[str, int] = {}
-        failures: list[Exception] = []
+        failures: list[tuple[Exception, Notice]] = []
         for file in layout.files:
             try:
                 found = self._file_topics(file)
             except (Damage, ImucharError) as exc:
-                failures.append(exc)
-                self._warn(str(exc))
+                failures.append((exc, self._failed(file, exc)))
+                self._warn(failures[-1][1])
                 continue
             for info in found:
                 old = merged.get(info.topic)
@@ -295,9 +320,10 @@ class Ros2BagContainer:
                 else:
                     counted[info.topic] = counted.get(info.topic, 0) + info.count
         if failures and len(failures) == len(layout.files) and not layout.has_metadata:
-            if isinstance(failures[0], ImucharError):
-                raise failures[0]
-            raise LogError(f"{failures[0]}; nothing in {self.path} could be read")
+            first, said = failures[0]
+            if isinstance(first, ImucharError):
+                raise first
+            raise LogError(f"{said}; nothing in {self.path} could be read")
         for name, count in counted.items():
             if merged[name].count < 0:
                 merged[name] = dataclasses.replace(merged[name], count=count)
@@ -317,16 +343,16 @@ class Ros2BagContainer:
                 definitions = db_definitions(con)
                 summary = db_summary(con, [r.id for r in rows], not self._layout.has_metadata)
         except sqlite3.Error as exc:
-            raise Damage(self._damage_line(file, str(exc))) from exc
+            raise Damage(str(exc)) from exc
         if not self._layout.has_metadata and any(summary[r.id][0] < 0 for r in rows):
-            self._warn(self._damage_line(file, "counting the messages failed"))
+            self._warn(
+                notice("damage.count_failed", "{file}: counting the messages failed",
+                       file=str(file.path))
+            )  # fmt: skip
         return tuple(
             TopicInfo(r.name, r.msgtype, r.encoding, *summary[r.id], definitions.get(r.msgtype))
             for r in rows
         )
-
-    def _damage_line(self, file: StorageFile, problem: str) -> str:
-        return f"{file.path}: {problem}"
 
     def _mcap(self, file: StorageFile) -> McapContainer:
         if self._inner is not None:  # a part (see split): its part of the file
@@ -402,7 +428,7 @@ class Ros2BagContainer:
         """
         wanted = set(topics)
         read = dict.fromkeys(wanted, 0)
-        damaged: list[str] = []
+        damaged: list[Notice] = []
         start = 0
         for file, size in zip(self._layout.files, self._sizes, strict=True):
             try:
@@ -416,12 +442,12 @@ class Ros2BagContainer:
                     read[batch.topic] += len(batch)
                     yield batch
             except (Damage, ImucharError) as exc:
-                damaged.append(str(exc))
-                self._warn(str(exc))
+                damaged.append(self._failed(file, exc))
+                self._warn(damaged[-1])
             start += size
         self._account(read, damaged)
 
-    def _account(self, read: dict[str, int], damaged: list[str]) -> None:
+    def _account(self, read: dict[str, int], damaged: list[Notice]) -> None:
         """Warn what the damage cost; LogError if it cost every message asked for."""
         counted = self._layout.topics if self._inner is None else self.topics()  # a part's own
         expected = {t.topic: t.count for t in counted}
@@ -434,14 +460,17 @@ class Ros2BagContainer:
             if total > got:
                 lost = total - got
                 self._warn(
-                    f"{self.path}: {topic}: read {got} of the {total} messages "
-                    f"{METADATA} gives; {lost} ({100 * lost / total:.3g} %) lost"
-                )
+                    notice("damage.messages_lost", "{path}: {topic}: read {got} of the {total} "
+                           "messages metadata.yaml gives; {lost} ({share:.3g} %) lost",
+                           path=self.path, topic=topic, got=got, total=total, lost=lost,
+                           share=100 * lost / total)
+                )  # fmt: skip
             elif damaged and total < 0:
                 self._warn(
-                    f"{self.path}: {topic}: read {got} messages before the damage; how "
-                    f"many were lost is unknown without {METADATA}"
-                )
+                    notice("damage.messages_lost", "{path}: {topic}: read {got} messages before "
+                           "the damage; how many were lost is unknown without metadata.yaml",
+                           path=self.path, topic=topic, got=got)
+                )  # fmt: skip
 
     def _mcap_batches(self, file: StorageFile, wanted: set[str], start: int) -> Iterator[RawBatch]:
         inner = self._mcap(file)
@@ -456,9 +485,10 @@ class Ros2BagContainer:
         data, kept = _decompress([batch.message(i) for i in range(len(batch))])
         if kept.size < len(batch):
             self._warn(
-                f"{file.path}: {batch.topic}: {len(batch) - kept.size} messages did not "
-                "zstd-decompress and were dropped"
-            )
+                notice("damage.decompression", "{file}: {topic}: {count} messages did not "
+                       "zstd-decompress and were dropped", file=str(file.path),
+                       topic=batch.topic, count=len(batch) - kept.size)
+            )  # fmt: skip
         sizes = np.fromiter(map(len, data), dtype=np.int64, count=len(data))
         buffer = np.frombuffer(b"".join(data), dtype=np.uint8)
         return RawBatch(
@@ -471,12 +501,12 @@ class Ros2BagContainer:
         try:
             con = self._connect(file)
         except sqlite3.Error as exc:
-            raise Damage(self._damage_line(file, str(exc))) from exc
+            raise Damage(str(exc)) from exc
         with contextlib.closing(con):
             try:
                 names = {t.id: t.name for t in db_topics(con, file.path) if t.name in wanted}
             except sqlite3.Error as exc:
-                raise Damage(self._damage_line(file, str(exc))) from exc
+                raise Damage(str(exc)) from exc
             if not names:
                 return
             try:  # every row (7 ms where counting the wanted ones scans them, 140 ms): the
@@ -523,6 +553,4 @@ class Ros2BagContainer:
                 return
             if problem is not None:
                 at = f"after {done} messages" if done else "before the first message"
-                raise Damage(
-                    self._damage_line(file, f"{problem} {at}; the rest of the file is lost")
-                )
+                raise Damage(f"{problem} {at}; the rest of the file is lost")

@@ -350,7 +350,9 @@ def test_cut_short_files_keep_the_intact_prefix(
             assert cut < 200, cut  # only a file cut inside its header has nothing readable
             continue
         assert _is_prefix(got, full), cut
-        (warning,) = container.warnings
+        (said,) = container.warnings
+        warning = str(said)
+        assert said.code in ("damage.truncated", "damage.tail_lost", "damage.no_footer")
         assert warning.startswith(f"{short.name}: the file ")
         assert "cut short" in warning or "ends inside" in warning, warning
         if cut >= _summary_start(path.read_bytes()):
@@ -371,7 +373,9 @@ def test_file_ending_inside_a_chunk_says_how_much_was_lost(
     container = McapContainer(short)
     got = _ours(container, ["/imu/data"])
     assert _is_prefix(got, full) and len(got) >= 10 * 20
-    (warning,) = container.warnings
+    (said,) = container.warnings
+    warning = str(said)
+    assert said.code == "damage.truncated" and said.fields["at"] == start
     assert f"ends inside the chunk at byte {start}" in warning and "s were lost" in warning
 
 
@@ -415,7 +419,9 @@ def test_a_flipped_byte_in_a_zstd_chunk_is_caught_by_its_crc(
     lost = summary.chunk_indexes[5]
     kept = [m for m in full if not lost.message_start_time <= m[1] <= lost.message_end_time]
     assert got == kept and len(kept) < len(full)
-    (warning,) = container.warnings
+    (said,) = container.warnings
+    warning = str(said)
+    assert said.code == "damage.chunk_crc" and said.fields["file"] == "flipped.mcap"
     assert warning.startswith(f"flipped.mcap: the chunk at byte {start} failed its CRC")
     assert f"skipped {len(full) - len(kept)} messages" in warning
 
@@ -451,10 +457,10 @@ def test_absurd_record_length_skips_to_the_next_chunk(
     container = McapContainer(damaged)
     got = _ours(container, ["/imu/data"])
     assert _is_subsequence(got, full) and len(full) - 30 <= len(got) < len(full)
-    assert any(
-        f"the record at byte {start} claims {1 << 60} bytes" in w for w in container.warnings
-    )
-    assert any(f"skipped bytes {start}-{chunks[4][0]}" in w for w in container.warnings)
+    texts = [str(w) for w in container.warnings]
+    assert any(f"the record at byte {start} claims {1 << 60} bytes" in w for w in texts)
+    assert any(f"skipped bytes {start}-{chunks[4][0]}" in w for w in texts)
+    assert "damage.skipped" in [w.code for w in container.warnings]
 
 
 def test_damaged_summary_is_read_linearly(
@@ -468,9 +474,10 @@ def test_damaged_summary_is_read_linearly(
     container = McapContainer(damaged)
     assert container.topics()[0].count == len(full)
     assert _ours(container, ["/imu/data"]) == full
-    assert container.warnings == [
+    assert [str(w) for w in container.warnings] == [
         "summary.mcap: the summary section failed its CRC; read the file linearly instead"
     ]
+    assert [w.code for w in container.warnings] == ["damage.summary_crc"]
 
 
 @settings(max_examples=40, deadline=None, derandomize=True)
@@ -510,8 +517,9 @@ def test_too_short_top_level_message_is_skipped(
     expected = [m for m in full if m[0] == "/imu"]
     assert got == expected[1:]  # the damaged one is the first
     assert _ours(container, ["/other"]) == [m for m in full if m[0] == "/other"]
-    (warning,) = container.warnings
-    assert warning.startswith(f"short.mcap: the message at byte {at} is 5 bytes, too short")
+    (said,) = container.warnings
+    assert said.code == "damage.skipped"
+    assert str(said).startswith(f"short.mcap: the message at byte {at} is 5 bytes, too short")
 
 
 def test_top_level_messages_cut_short(tmp_path: Path) -> None:
@@ -522,7 +530,8 @@ def test_top_level_messages_cut_short(tmp_path: Path) -> None:
     container = McapContainer(short)
     got = _ours(container, ["/imu"])
     assert _is_prefix(got, full) and len(got) > 0.4 * len(full)
-    assert container.warnings and "ends inside a message" in container.warnings[0]
+    assert container.warnings and "ends inside a message" in str(container.warnings[0])
+    assert container.warnings[0].code == "damage.tail_lost"
 
 
 # -- not MCAP ------------------------------------------------------------------------------

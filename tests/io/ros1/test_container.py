@@ -190,7 +190,8 @@ def test_two_connections_on_one_topic_and_an_irregular_other_topic(tmp_path: Pat
     blind.write_bytes(bytes(data))
     found_blind, bag_blind = ours(blind, ["/imu/data", "/log"])
     assert by_topic(found_blind) == by_topic(theirs(path))
-    assert len(bag_blind.warnings) == 1 and "no index" in bag_blind.warnings[0]
+    assert len(bag_blind.warnings) == 1 and "no index" in str(bag_blind.warnings[0])
+    assert bag_blind.warnings[0].code == "damage.index_missing"
 
 
 # --- a bag in the layout of the C++ writer ---------------------------------------------------
@@ -316,8 +317,9 @@ def test_cut_short_gives_the_intact_prefix(
     intact = sum(p < len(data) * fraction - 25_000 for p in chunk_positions(path)) - 1
     assert len(found) >= intact * 2000 // len(chunk_positions(path))  # every whole chunk
     assert len(found) < len(whole)
-    assert bag.warnings and "cut short" in bag.warnings[0]
-    assert "messages lost after" in bag.warnings[-1]
+    assert bag.warnings and "cut short" in str(bag.warnings[0])
+    assert bag.warnings[0].code == "damage.truncated"
+    assert "messages lost after" in str(bag.warnings[-1])
     assert bag.topics()[0].count == len(found)
 
 
@@ -348,14 +350,15 @@ def test_cut_inside_the_index_or_a_chunk_header(bags: dict[str, Path], tmp_path:
     cut.write_bytes(data[: index_pos + 150])  # inside the index: every chunk is there
     found, bag = ours(cut)
     assert found == whole
-    assert len(bag.warnings) == 1 and "index is damaged or cut" in bag.warnings[0]
+    assert len(bag.warnings) == 1 and "index is damaged or cut" in str(bag.warnings[0])
     third = chunk_positions(path)[2]
     cut.write_bytes(data[: third + 20])  # inside the header of the third chunk
     found, bag = ours(cut)
     first_two = [m for m in whole if m[1] <= max(t for _, t, _ in found)]
     assert found == first_two and len(found) > 100
-    assert any("ends inside a record" in w for w in bag.warnings)
-    assert any("messages lost after" in w for w in bag.warnings)
+    texts = [str(w) for w in bag.warnings]
+    assert any("ends inside a record" in w for w in texts)
+    assert any("messages lost after" in w for w in texts)
 
 
 def test_bag_without_index(bags: dict[str, Path], tmp_path: Path) -> None:
@@ -370,7 +373,7 @@ def test_bag_without_index(bags: dict[str, Path], tmp_path: Path) -> None:
         found, bag = ours(blind)
         assert found == theirs(path)
         assert bag.topics()[0].count == 2000
-        assert len(bag.warnings) == 1 and "no index" in bag.warnings[0]
+        assert len(bag.warnings) == 1 and "no index" in str(bag.warnings[0])
         blind.write_bytes(bytes(data[:index_pos]))  # and without the index records at all
         found, bag = ours(blind)
         assert found == theirs(path)
@@ -392,15 +395,16 @@ def test_flipped_chunk_header(bags: dict[str, Path], tmp_path: Path, compression
     found, bag = ours(flipped)
     assert found == kept
     assert len(bag.warnings) == 1
-    assert f"chunk at byte {positions[5]} is damaged" in bag.warnings[0]
-    assert f"{lost} of its {lost} messages of /imu/data lost between" in bag.warnings[0]
+    assert f"chunk at byte {positions[5]} is damaged" in str(bag.warnings[0])
+    assert f"{lost} of its {lost} messages of /imu/data lost between" in str(bag.warnings[0])
+    assert bag.warnings[0].code == "damage.chunk" and bag.warnings[0].fields["at"] == positions[5]
     # without the index, the sequential parse finds the next chunk after the damage
     at = header_fields(bytes(data), b"index_pos")
     data[at : at + 8] = bytes(8)
     flipped.write_bytes(bytes(data))
     found, bag = ours(flipped)
     assert found == kept
-    assert any(f"bytes {positions[5]}-{positions[6]} skipped" in w for w in bag.warnings)
+    assert any(f"bytes {positions[5]}-{positions[6]} skipped" in str(w) for w in bag.warnings)
 
 
 @pytest.mark.parametrize("compression", ["none", "lz4"])
@@ -432,7 +436,7 @@ def test_damaged_compressed_data_skips_that_chunk(bags: dict[str, Path], tmp_pat
     found, bag = ours(damaged)
     whole = theirs(path)
     assert set(found) < set(whole) and len(found) >= len(whole) - 2 * 2000 // len(positions)
-    assert len(bag.warnings) == 1 and "bz2 data does not decompress" in bag.warnings[0]
+    assert len(bag.warnings) == 1 and "bz2 data does not decompress" in str(bag.warnings[0])
 
 
 def test_random_damage_raises_only_imuchar_errors(bags: dict[str, Path], tmp_path: Path) -> None:

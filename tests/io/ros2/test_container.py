@@ -284,7 +284,8 @@ def test_a_folder_without_metadata_is_read_from_its_db3(tmp_path: Path) -> None:
     expected = raw_reference(bag, "/imu/data")
     (bag / "metadata.yaml").unlink()
     container = Ros2BagContainer(bag)
-    assert "no metadata.yaml" in container.warnings[0]
+    assert "no metadata.yaml" in str(container.warnings[0])
+    assert container.warnings[0].code == "damage.metadata_missing"
     counts = {t.topic: (t.count, t.msgtype) for t in container.topics()}
     assert counts == {"/imu/data": (120, IMU), "/status": (40, "std_msgs/msg/String")}
     assert collect(container.batches(["/imu/data"])) == {"/imu/data": expected}
@@ -294,7 +295,9 @@ def test_unreadable_metadata_falls_back_to_the_db3(tmp_path: Path) -> None:
     bag = write_ros2_bag(make_log(40), tmp_path / "bag")
     (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: [unclosed\n")
     container = Ros2BagContainer(bag)
-    assert "not valid YAML" in container.warnings[0] and "\n" not in container.warnings[0]
+    said = str(container.warnings[0])
+    assert "not valid YAML" in said and "\n" not in said
+    assert container.warnings[0].code == "damage.metadata"
     assert container.topics()[0].count == 40
     (bag / "bag.db3").unlink()
     with pytest.raises(LogError, match="not valid YAML") as info:
@@ -331,7 +334,8 @@ def test_a_write_ahead_log_beside_the_db3_is_read_without_touching_the_bag(
     container = Ros2BagContainer(bag)
     assert container.topics()[0].count == 200
     assert len(collect(container.batches(["/imu/data"]))["/imu/data"]) == 200
-    assert any("write-ahead log" in line for line in container.warnings)
+    assert any("write-ahead log" in str(line) for line in container.warnings)
+    assert "read.wal" in [line.code for line in container.warnings]
     assert sorted(p.name for p in bag.iterdir()) == ["bag.db3", "bag.db3-wal"]
     container.close()
 
@@ -355,13 +359,15 @@ def test_a_db3_cut_at_half_gives_its_prefix(
     got = collect(container.batches(["/imu/data"]))["/imu/data"]
     assert 0.3 * len(expected) < len(got) < 0.7 * len(expected)
     assert got == expected[: len(got)]
-    text = " | ".join(container.warnings)
+    text = " | ".join(str(w) for w in container.warnings)
     assert "cut short" in text and "malformed" in text and "the rest of the file is lost" in text
     if keep_metadata:
         assert f"read {len(got)} of the 2000 messages" in text
     else:
         assert "unknown without metadata.yaml" in text
-    assert all("\n" not in line for line in container.warnings)
+    assert all("\n" not in str(line) for line in container.warnings)
+    codes = {w.code for w in container.warnings}
+    assert {"damage.truncated", "damage.file", "damage.messages_lost"} <= codes
 
 
 @pytest.mark.skipif(not HAS_MCAP, reason="imuchar.io.mcap not written yet")
@@ -373,8 +379,9 @@ def test_an_mcap_cut_at_half_gives_its_prefix_through_the_delegate(tmp_path: Pat
     container = Ros2BagContainer(bag)
     got = collect(container.batches(["/imu/data"]))["/imu/data"]
     assert 0 < len(got) < len(expected) and got == expected[: len(got)]
-    assert any("bag.mcap" in line for line in container.warnings)
-    assert any(f"read {len(got)} of the 2000 messages" in line for line in container.warnings)
+    texts = [str(line) for line in container.warnings]
+    assert any("bag.mcap" in line for line in texts)
+    assert any(f"read {len(got)} of the 2000 messages" in line for line in texts)
 
 
 @pytest.mark.parametrize("keep_metadata", [True, False])
