@@ -160,10 +160,10 @@ def identify_noise_per_tau(
         Bad samples, a factor < 1, or an unknown estimator.
     """
     _check_estimator(estimator)
-    return _alpha_per_tau(_as_samples(samples), _as_factors(m_values), estimator, phase)
+    return alpha_per_tau(_as_samples(samples), _as_factors(m_values), estimator, phase)
 
 
-def _alpha_per_tau(
+def alpha_per_tau(
     y: FloatArray, factors: IntArray, estimator: Estimator, phase: FloatArray | None
 ) -> IntArray:
     """:func:`identify_noise_per_tau` on samples and factors already checked."""

@@ -231,7 +231,7 @@ def _pooled(
             continue
         x = phase_from_rate(part, tau0)
         if part is longest:
-            alpha = ci._alpha_per_tau(part, factors, estimator, x)  # checked: _checked_samples
+            alpha = ci.alpha_per_tau(part, factors, estimator, x)  # checked: _checked_samples
         m = factors[usable]
         weighted[usable] += variances(estimator, x, m, tau0) * counts[usable]
         terms[usable] += counts[usable]
