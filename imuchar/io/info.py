@@ -11,6 +11,7 @@ import numpy as np
 
 from imuchar.errors import ImucharError
 from imuchar.io.messages import IMU, IMU_TYPES, Parts, TopicInfo
+from imuchar.notices import Message, Notice
 from imuchar.output_step import output_step
 from imuchar.records import SensorSeries, Timing
 
@@ -26,8 +27,9 @@ class TopicReport:
         For IMU topics: rate from the median period, gaps, duplicates, stamps out of order.
     time_source : str or None
         ``header`` or ``log``: which stamps ``timing`` describes.
-    problem : str or None
-        Why the topic could not be read, when it could not.
+    problem : Message or str or None
+        Why the topic could not be read, when it could not (the error's message: the options
+        it names are spelled by whoever shows it).
     steps : tuple of (str, float or None)
         For IMU topics: each channel and the output step (LSB) its samples sit on, SI, or
         None if they sit on none (:func:`imuchar.output_step.output_step`).
@@ -36,7 +38,7 @@ class TopicReport:
     info: TopicInfo
     timing: Timing | None = None
     time_source: str | None = None
-    problem: str | None = None
+    problem: Message | str | None = None
     steps: tuple[tuple[str, float | None], ...] = ()
 
 
@@ -52,7 +54,7 @@ class LogInfo:
         The format in words (``MCAP``, ``ROS 1 bag``...).
     size_bytes : int
     topics : tuple of TopicReport
-    warnings : tuple of str
+    warnings : tuple of Notice
         Damage found while reading, and the readers' notes.
     """
 
@@ -61,7 +63,7 @@ class LogInfo:
     description: str
     size_bytes: int
     topics: tuple[TopicReport, ...]
-    warnings: tuple[str, ...]
+    warnings: tuple[Notice, ...]
 
 
 def _steps(series: SensorSeries) -> tuple[tuple[str, float | None], ...]:
@@ -124,7 +126,7 @@ def describe_log(
 
     container = open_container(str(path), fmt.name)
     reports_list: list[TopicReport] = []
-    warnings: list[str] = []
+    warnings: list[Notice] = []
     for info in container.topics():
         if info.msgtype not in IMU_TYPES:
             reports_list.append(TopicReport(info))
@@ -136,7 +138,7 @@ def describe_log(
             else:
                 log = read_container(container, gyro_topic=info.topic, time=source, parts=parts)
         except ImucharError as exc:
-            reports_list.append(TopicReport(info, problem=str(exc)))
+            reports_list.append(TopicReport(info, problem=exc.message))
             continue
         series = log.sensors[0]
         steps = tuple(step for s in log.sensors for step in _steps(s))
