@@ -251,7 +251,7 @@ def _parts(
         return (container,)
     count = parts.count
     if isinstance(count, bool) or not isinstance(count, int) or count < 1:
-        raise InputError(f"parts must be a whole number, at least 1; got {count!r}")
+        raise OptionError("parts", count, "give a whole number of parts, at least 1")
     fewest = min(w.topic.count for w in wanted)  # -1 where the index does not say
     n = min(count, fewest // max(1, parts.runner.MIN_SAMPLES))
     if n < 2:
@@ -668,7 +668,7 @@ def open_container(path: str, format: str) -> Container:
         from imuchar.io.ros2 import Ros2BagContainer
 
         return Ros2BagContainer(path)
-    raise InputError(f"{path}: {format!r} is not a message container format")
+    raise OptionError("format", format, "not a message container format", ("mcap", "ros1", "ros2"))
 
 
 def _scales(

@@ -11,6 +11,7 @@ import numpy.typing as npt
 
 from imuchar.errors import InputError
 from imuchar.io.messages import IMU, VECTOR3_STAMPED
+from imuchar.notices import Option, say
 from imuchar.records import ImuLog
 
 __all__ = ["Clock", "MessageStream", "cdr_payload", "plan_streams", "ros1_rows", "stamps_ns"]
@@ -129,9 +130,12 @@ def plan_streams(
             raise InputError(f"cannot write {target}: the log has no sensor")
         if gyro is not None and accel is not None and not np.array_equal(gyro.time_s, accel.time_s):
             raise InputError(
-                f"cannot write {target}: gyro and accelerometer have different time axes, so "
-                "they do not fit one sensor_msgs/Imu topic; pass gyro_topic= and accel_topic="
-            )
+                say("cannot write {target}: gyro and accelerometer have different time axes, so "
+                    "they do not fit one sensor_msgs/Imu topic; pass {gyro_topic} and "
+                    "{accel_topic}", target=str(target),
+                    gyro_topic=Option("gyro_topic", "NAME", placeholder=True),
+                    accel_topic=Option("accel_topic", "NAME", placeholder=True))
+            )  # fmt: skip
         time_s = first.time_s if first is not None else np.zeros(0)
         vectors = {
             "angular_velocity": gyro.data if gyro is not None else None,
@@ -144,15 +148,19 @@ def plan_streams(
             continue
         if name is None:
             raise InputError(
-                f"cannot write {target}: the log has {option} samples but no {option}_topic was"
-                f" given; pass {option}_topic= as well"
-            )
+                say("cannot write {target}: the log has {sensor} samples but no {option} was "
+                    "given; pass {named} as well", target=str(target), sensor=option,
+                    option=Option(f"{option}_topic"),
+                    named=Option(f"{option}_topic", "NAME", placeholder=True))
+            )  # fmt: skip
         stamp_ns = stamps_ns(series.time_s, target, clock)
         streams.append(MessageStream(name, VECTOR3_STAMPED, stamp_ns, {"vector": series.data}))
     if len({s.topic for s in streams}) < len(streams):
         raise InputError(
-            f"cannot write {target}: gyro_topic and accel_topic are the same; give two topics"
-        )
+            say("cannot write {target}: {gyro_topic} and {accel_topic} are the same; give two "
+                "topics", target=str(target), gyro_topic=Option("gyro_topic"),
+                accel_topic=Option("accel_topic"))
+        )  # fmt: skip
     return streams
 
 

@@ -8,7 +8,7 @@ from typing import Any, BinaryIO, Literal
 
 import numpy as np
 
-from imuchar.errors import InputError, OutputError
+from imuchar.errors import OptionError, OutputError
 from imuchar.io.atomic import atomic_output
 from imuchar.io.messages import IMU, VECTOR3_STAMPED, MessageEncoding
 from imuchar.io.streams import (
@@ -67,9 +67,10 @@ def write_mcap(
 
     Raises
     ------
+    OptionError
+        If ``encoding``, ``compression`` or ``chunk_size`` is not one it takes.
     InputError
-        If an option is unknown, the sensors do not fit the topics asked for, or a time is
-        negative or past 2038.
+        If the sensors do not fit the topics asked for, or a time is negative or past 2038.
     OutputError
         If the file cannot be written.
 
@@ -83,13 +84,11 @@ def write_mcap(
     """
     target = Path(path)
     if encoding not in ("cdr", "ros1"):
-        raise InputError(f"cannot write {target}: unknown encoding {encoding!r}; use cdr or ros1")
+        raise OptionError("encoding", encoding, "not a choice", ("cdr", "ros1"))
     if compression not in COMPRESSIONS:
-        raise InputError(
-            f"cannot write {target}: unknown compression {compression!r}; use zstd, lz4 or none"
-        )
+        raise OptionError("compression", compression, "not a choice", COMPRESSIONS)
     if int(chunk_size) <= 0:
-        raise InputError(f"cannot write {target}: chunk_size {chunk_size} must be positive")
+        raise OptionError("chunk_size", chunk_size, "give a positive number of bytes")
     streams = plan_streams(
         log,
         target,

@@ -9,11 +9,12 @@ from typing import TYPE_CHECKING
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.errors import InputError, OutputError
+from imuchar.errors import InputError, OptionError, OutputError
 from imuchar.io.atomic import atomic_output
 from imuchar.io.messages import IMU, VECTOR3_STAMPED
 from imuchar.io.ros1.records import COMPRESSIONS, Compression
 from imuchar.io.streams import LOG_DELAY_NS, Clock, plan_streams, ros1_rows
+from imuchar.notices import Option, say
 from imuchar.records import ImuLog
 
 if TYPE_CHECKING:
@@ -60,6 +61,8 @@ def write_ros1_bag(
 
     Raises
     ------
+    OptionError
+        If ``compression`` or ``chunk_bytes`` is not one it takes.
     InputError
         If the options do not fit the log, or a time is before 1970 or after 2106.
     OutputError
@@ -78,11 +81,9 @@ def write_ros1_bag(
     from rosbags.typesys import Stores, get_typestore
 
     if compression not in COMPRESSIONS:
-        raise InputError(
-            f"unknown compression {compression!r}; use one of {', '.join(COMPRESSIONS)}"
-        )
+        raise OptionError("compression", compression, "not a choice", COMPRESSIONS)
     if chunk_bytes < 1:
-        raise InputError(f"chunk_bytes must be positive, not {chunk_bytes}")
+        raise OptionError("chunk_bytes", chunk_bytes, "give a positive number of bytes")
     store = get_typestore(Stores.ROS1_NOETIC)
     target = Path(path)
     streams = _streams(log, target, topic, gyro_topic, accel_topic)
@@ -130,9 +131,15 @@ def _streams(
 ) -> list[tuple[str, str, npt.NDArray[np.void]]]:
     """(topic, message type, structured rows of ROS 1 messages) for each topic to write."""
     if (gyro_topic is None) != (accel_topic is None):
-        raise InputError("give both gyro_topic and accel_topic, or neither")
+        raise InputError(
+            say("give both {gyro_topic} and {accel_topic}, or neither",
+                gyro_topic=Option("gyro_topic"), accel_topic=Option("accel_topic"))
+        )  # fmt: skip
     if gyro_topic is not None and gyro_topic == accel_topic:
-        raise InputError(f"gyro_topic and accel_topic are both {gyro_topic}; give two topics")
+        raise InputError(
+            say("{gyro} and {accel} are both {topic}; give two topics", gyro=Option("gyro_topic"),
+                accel=Option("accel_topic"), topic=gyro_topic)
+        )  # fmt: skip
     out = []
     for stream in plan_streams(
         log, target, topic=topic, gyro_topic=gyro_topic, accel_topic=accel_topic, clock=_ROS1_TIME

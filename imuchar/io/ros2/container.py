@@ -19,10 +19,10 @@ import numpy.typing as npt
 
 from imuchar.errors import (
     ImucharError,
-    InputError,
     LogError,
     LogFormatError,
     LogNotFoundError,
+    OptionError,
 )
 from imuchar.io.damage import Damage
 from imuchar.io.messages import Container, RawBatch, TopicInfo
@@ -100,6 +100,8 @@ class Ros2BagContainer:
 
     Raises
     ------
+    OptionError
+        If ``page_rows`` is not a whole number of at least 1.
     LogNotFoundError
         If ``path`` does not exist.
     LogFormatError
@@ -123,7 +125,7 @@ class Ros2BagContainer:
         self.path = str(path)
         self.warnings: list[Notice] = []
         if isinstance(page_rows, bool) or not isinstance(page_rows, int) or page_rows < 1:
-            raise InputError(f"page_rows must be a positive integer; got {page_rows!r}")
+            raise OptionError("page_rows", page_rows, "give a whole number, at least 1")
         self._page_rows = page_rows
         self._topics: tuple[TopicInfo, ...] | None = None
         self._inner: McapContainer | None = None  # a part of the bag's one MCAP file (split)

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.errors import InputError, OutputError
+from imuchar.errors import OptionError, OutputError
 from imuchar.io.ros2.layout import Storage
 from imuchar.io.streams import LOG_DELAY_NS, Clock, cdr_payload, plan_streams
 from imuchar.records import ImuLog
@@ -83,9 +83,10 @@ def write_ros2_bag(
 
     Raises
     ------
+    OptionError
+        If ``storage`` is not one it writes.
     InputError
-        If an option is unknown, the sensors do not fit the topics asked for, or a time is
-        negative or past 2038.
+        If the sensors do not fit the topics asked for, or a time is negative or past 2038.
     OutputError
         If ``path`` exists already, its folder does not, or the bag cannot be written.
 
@@ -100,7 +101,7 @@ def write_ros2_bag(
     """
     target = Path(path)
     if storage not in ("sqlite3", "mcap"):
-        raise InputError(f"cannot write {target}: unknown storage {storage!r}; use sqlite3 or mcap")
+        raise OptionError("storage", storage, "not a choice", ("sqlite3", "mcap"))
     topics = _topics_to_write(log, target, topic, gyro_topic, accel_topic)
     folder = target.parent
     if not folder.is_dir():

@@ -218,7 +218,7 @@ def test_write_mcap_refuses_what_it_cannot_write(tmp_path: Path) -> None:
     assert log.gyro is not None and log.accel is not None
     shifted = SensorSeries("accel", log.accel.time_s + 0.001, log.accel.data, log.accel.timing)
     split = ImuLog(LogSource("memory", "csv"), log.gyro, shifted)
-    with pytest.raises(InputError, match="gyro_topic= and accel_topic=") as info:
+    with pytest.raises(InputError, match="pass gyro_topic=NAME and accel_topic=NAME") as info:
         write_mcap(split, tmp_path / "a.mcap")
     message(info)
     with pytest.raises(InputError, match="accel_topic="):

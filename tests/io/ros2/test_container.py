@@ -154,7 +154,7 @@ def test_an_interrupted_write_leaves_no_folder(tmp_path: Path, monkeypatch: Any)
 @pytest.mark.parametrize(
     ("options", "pattern"),
     [
-        ({"storage": "bag"}, "unknown storage"),
+        ({"storage": "bag"}, r"storage='bag': not a choice \(one of sqlite3, mcap\)"),
         ({"gyro_topic": "/g"}, "accel_topic"),
         ({"gyro_topic": "/g", "accel_topic": "/g"}, "the same"),
     ],
