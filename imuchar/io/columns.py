@@ -4,7 +4,7 @@ Shared by every tabular format (CSV, Parquet).  Column names are recognised case
 ignoring surrounding spaces and punctuation (``Gyro X``, ``gyro.x`` and ``gyro_x`` are the same
 name), with an optional unit either as a suffix (``gyro_x_deg_s``, ``acc_x_g``,
 ``timestamp_ns``) or in brackets (``gyro_x [deg/s]``, ``#timestamp [ns]``, ``w_RS_S_x [rad s^-1]``
-as in EuRoC).  Options given by the user (``--time-column``, ``--gyro-unit``...) override what
+as in EuRoC).  Options given by the user (``time_column``, ``gyro_unit``...) override what
 the names say.
 """
 
@@ -17,7 +17,7 @@ from typing import Literal
 
 import numpy as np
 
-from imuchar.errors import InputError, LogError
+from imuchar.errors import InputError, LogError, OptionError
 from imuchar.io.scales import (
     UNIT_EXAMPLES,
     require_scale,
@@ -25,6 +25,7 @@ from imuchar.io.scales import (
     sensor_unit_scale,
     unit_key,
 )
+from imuchar.notices import Notice, Option, notice, say
 from imuchar.records import AXES, Sensor
 from imuchar.units import DEG, STANDARD_GRAVITY
 
@@ -60,10 +61,10 @@ UNIT_SCALE: dict[str, float] = {"rad/s": 1.0, "deg/s": DEG, "m/s^2": 1.0, "g": S
 #: 1e305) would overflow the variances, so the readers drop them as missing samples.
 ABSURD_VALUE = 1e9
 """The units each sensor's columns may be in; the first is the default (SI)."""
-COLUMN_OPTION: dict[str, str] = {
-    "time": "--time-column NAME",
-    "gyro": "--gyro-columns X,Y,Z",
-    "accel": "--accel-columns X,Y,Z",
+COLUMN_OPTION: dict[str, Option] = {
+    "time": Option("time_column", "NAME", placeholder=True),
+    "gyro": Option("gyro_columns", "X,Y,Z", placeholder=True),
+    "accel": Option("accel_columns", "X,Y,Z", placeholder=True),
 }
 #: The most axis columns a sensor has.
 MAX_AXES = 3
@@ -119,7 +120,7 @@ class TableOptions:
         return self.gyro_unit if sensor == "gyro" else self.accel_unit
 
     def scale_of(self, sensor: Sensor) -> float | None:
-        """The raw-value scale option of a sensor (``--gyro-scale``)."""
+        """The raw-value scale option of a sensor (``gyro_scale``)."""
         return self.gyro_scale if sensor == "gyro" else self.accel_scale
 
 
@@ -144,13 +145,13 @@ class Channels:
 
 @dataclass(frozen=True)
 class Selection:
-    """The columns chosen from a table, and the warnings the choice gave."""
+    """The columns chosen from a table, and the warnings the choice gave (``columns.*``)."""
 
     time: str | None
     time_unit: str | None  # declared by the column name
     gyro: Channels | None
     accel: Channels | None
-    warnings: tuple[str, ...]
+    warnings: tuple[Notice, ...]
 
     @property
     def columns(self) -> list[str]:
@@ -175,9 +176,23 @@ def validate_options(
     gyro_scale: float | None = None,
     accel_scale: float | None = None,
 ) -> TableOptions:
-    """The reading options, checked; ``label`` (the path) starts the messages."""
+    """The reading options, checked; ``label`` (the path) starts the messages.
 
-    def columns(value: Sequence[str] | None, option: str) -> tuple[str, ...] | None:
+    :class:`~imuchar.io.ReadOptions` checks the rate and the time unit of a read by
+    :func:`~imuchar.io.read_log`; a reader called with keywords has only these checks, which
+    raise the same :class:`~imuchar.errors.OptionError`.
+
+    Raises
+    ------
+    OptionError
+        If ``rate_hz`` is not a positive number (of Hz) or ``time_unit`` not one of s, ms, us,
+        ns.
+    InputError
+        If a sensor's columns are not one to three distinct names, a unit is not one of the
+        sensor's dimension, or a scale is zero or not finite.
+    """
+
+    def columns(value: Sequence[str] | None, option: Option) -> tuple[str, ...] | None:
         if value is None:
             return None
         names = tuple(value.split(",")) if isinstance(value, str) else tuple(value)
@@ -185,17 +200,15 @@ def validate_options(
             isinstance(n, str) and n.strip() for n in names
         ):
             raise InputError(
-                f"{label}: {option} needs one to three column names (X,Y,Z; X,Y or X for a "
-                f"log of fewer axes), got {value!r}"
-            )
+                say("{label}: {option} needs one to three column names (X,Y,Z; X,Y or X for a "
+                    "log of fewer axes), got {value!r}", label=label, option=option, value=value)
+            )  # fmt: skip
         check_repeats(names, option, label)
         return names
 
     def unit(value: str | None, choices: tuple[str, ...], option: str) -> str | None:
         if value is not None and value not in choices:
-            raise InputError(
-                f"{label}: unknown unit {value!r}; pass {option} {' or '.join(choices)}"
-            )
+            raise OptionError(option, value, "not a choice", choices)
         return value
 
     def sensor_unit(value: str | None, sensor: Sensor) -> str | None:
@@ -213,31 +226,32 @@ def validate_options(
         except (TypeError, ValueError):
             rate = float("nan")
         if isinstance(rate_hz, bool) or not (np.isfinite(rate) and rate > 0.0):
-            raise InputError(f"{label}: --rate must be a positive number of Hz, got {rate_hz!r}")
+            raise OptionError("rate_hz", rate_hz, "give a positive number of Hz")
     return TableOptions(
         time_column=time_column,
-        gyro_columns=columns(gyro_columns, "--gyro-columns"),
-        accel_columns=columns(accel_columns, "--accel-columns"),
+        gyro_columns=columns(gyro_columns, Option("gyro_columns")),
+        accel_columns=columns(accel_columns, Option("accel_columns")),
         gyro_unit=sensor_unit(gyro_unit, "gyro"),
         accel_unit=sensor_unit(accel_unit, "accel"),
         rate_hz=rate,
-        time_unit=unit(time_unit, tuple(TIME_DIVISOR), "--time-unit"),
+        time_unit=unit(time_unit, tuple(TIME_DIVISOR), "time_unit"),
         gyro_scale=scale(gyro_scale, "gyro"),
         accel_scale=scale(accel_scale, "accel"),
     )
 
 
-def check_repeats(names: Sequence[str], option: str, label: str) -> None:
-    """Refuse a column named twice for one sensor (``--gyro-columns gx,gx,gx``)."""
+def check_repeats(names: Sequence[str], option: Option, label: str) -> None:
+    """Refuse a column named twice for one sensor (``gyro_columns="gx,gx,gx"``); ``option``
+    is the one that named them."""
     seen: dict[str, str] = {}
     for name in names:
         key = str(name).strip().lower()
         if key in seen:
             raise InputError(
-                f"{label}: {option.split()[0]} names the column {str(name).strip()!r} more than "
-                f"once; give each axis its own column (X,Y,Z), or only {str(name).strip()!r} for "
-                "a log of that one axis"
-            )
+                say("{label}: {option} names the column {column!r} more than once; give each "
+                    "axis its own column (X,Y,Z), or only {column!r} for a log of that one axis",
+                    label=label, option=Option(option.name), column=str(name).strip())
+            )  # fmt: skip
         seen[key] = name
 
 
@@ -295,12 +309,12 @@ def _column_unit(
         return declared.strip()  # a unit pint reads: gx [mrad/s]
     if option is not None:
         return None
-    flag = "--time-unit" if kind == "time" else f"--{kind}-unit"
     choices = " or ".join(known) if kind == "time" else f"a unit such as {UNIT_EXAMPLES[kind]}"
     raise LogError(
-        f"{label}: column {name!r} has unit {declared!r}, which imuchar does not read as a "
-        f"{kind} unit; pass {flag} with {choices} to say what it is"
-    )
+        say("{label}: column {column!r} has unit {unit!r}, which imuchar does not read as a "
+            "{kind} unit; pass {option} with {choices} to say what it is", label=label,
+            column=name, unit=declared, kind=kind, option=Option(f"{kind}_unit"), choices=choices)
+    )  # fmt: skip
 
 
 def found_names(names: Sequence[str]) -> str:
@@ -309,16 +323,19 @@ def found_names(names: Sequence[str]) -> str:
     return shown + (f" and {len(names) - 20} more" if len(names) > 20 else "")
 
 
-def _find(names: Sequence[str], wanted: str, label: str, option: str) -> str:
+def _find(names: Sequence[str], wanted: str, label: str, option: Option) -> str:
+    """The column ``wanted`` (given by ``option``), matched exactly, else ignoring case and
+    surrounding spaces; a :class:`LogError` that lists the ``names`` if there is none."""
     if wanted in names:
         return wanted
     for name in names:
         if str(name).strip().lower() == wanted.strip().lower():
             return name
     raise LogError(
-        f"{label}: no column {wanted!r} (from {option.split()[0]}); found {found_names(names)}; "
-        f"pass {option} with one of them"
-    )
+        say("{label}: no column {wanted!r} (from {given}); found {found}; pass {option} with one "
+            "of them", label=label, wanted=wanted, given=Option(option.name),
+            found=found_names(names), option=option)
+    )  # fmt: skip
 
 
 def select_columns(names: Sequence[str], label: str, opts: TableOptions) -> Selection:
@@ -352,7 +369,7 @@ def select_columns(names: Sequence[str], label: str, opts: TableOptions) -> Sele
     time, warnings = _time_column(names, parsed, label, opts)
     time_unit = None if time is None else _column_unit(time, "time", label, opts.time_unit)
     sensors: dict[Sensor, Channels | None] = {}
-    incomplete: list[str] = []
+    incomplete: list[tuple[str, ...]] = []
     for sensor in SENSORS:
         given = opts.gyro_columns if sensor == "gyro" else opts.accel_columns
         if given is not None:
@@ -371,36 +388,40 @@ def select_columns(names: Sequence[str], label: str, opts: TableOptions) -> Sele
         sensors[sensor] = Channels(chosen, unit, axes)
     _check_sensors(sensors["gyro"], sensors["accel"], names, incomplete, label)
     if incomplete:
-        warnings.append(f"ignored incomplete axis columns: {'; '.join(incomplete)}")
+        warnings.append(
+            notice("columns.incomplete_ignored", "ignored incomplete axis columns: {listed}",
+                   families=tuple(incomplete), listed=_families(incomplete))
+        )  # fmt: skip
     return Selection(time, time_unit, sensors["gyro"], sensors["accel"], tuple(warnings))
 
 
 def _time_column(
     names: Sequence[str], parsed: dict[str, _Name], label: str, opts: TableOptions
-) -> tuple[str | None, list[str]]:
+) -> tuple[str | None, list[Notice]]:
     """The time column: the one the option names, else the first whose name says time (a
-    warning if there are several), else None; and the warnings of the choice."""
+    ``columns.several_time`` notice if there are several), else None; and the notices."""
     if opts.time_column is not None:
         return _find(names, opts.time_column, label, COLUMN_OPTION["time"]), []
     times = [n for n in names if parsed[n].kind == "time"]
     time = times[0] if times else None
     if len(times) > 1:
         return time, [
-            f"several time columns ({found_names(times)}); used {time!r}; pass "
-            "--time-column NAME to choose"
-        ]
+            notice("columns.several_time", "several time columns ({listed}); used {column!r}; "
+                   "pass {option} to choose", column=time, columns=tuple(times),
+                   listed=found_names(times), option=COLUMN_OPTION["time"])
+        ]  # fmt: skip
     return time, []
 
 
 def _family(
     names: Sequence[str], parsed: dict[str, _Name], sensor: Sensor
-) -> tuple[tuple[str, ...] | None, tuple[str, ...], list[str], list[str]]:
+) -> tuple[tuple[str, ...] | None, tuple[str, ...], list[tuple[str, ...]], list[Notice]]:
     """The columns of a sensor that the names say, when no option names them.
 
     The first family of three axes (``gx, gy, gz``; ``wx, wy, wz``...) in the order of the
     names, else the family of the most axes (a one- or two-axis log).  Returns its columns
-    (None: the names hold none), which axis each is, the other incomplete families (each as
-    ``"wx, wy"``, to warn about) and the warnings of the choice (several complete families).
+    (None: the names hold none), which axis each is, the other incomplete families (to warn
+    about) and the notices of the choice (``columns.several_families``).
     """
     families: dict[str, dict[str, str]] = {}
     for n in names:
@@ -416,22 +437,20 @@ def _family(
         partial.remove(best)
         axes = tuple(a for a in AXES if a in best)
         complete = [tuple(best[a] for a in axes)]
-    incomplete = [", ".join(f.values()) for f in partial]
+    incomplete = [tuple(f.values()) for f in partial]
     if not complete:
         return None, axes, incomplete, []
     chosen = complete[0]
     if len(complete) == 1:
         return chosen, axes, incomplete, []
-    others = "; ".join(", ".join(c) for c in complete[1:])
-    return (
-        chosen,
-        axes,
-        incomplete,
-        [
-            f"several {sensor} column families; used {', '.join(chosen)} and not "
-            f"{others}; pass {COLUMN_OPTION[sensor]} to choose"
-        ],
-    )
+    said = notice(
+        "columns.several_families",
+        "several {sensor} column families; used {listed} and not {others_listed}; pass {option} "
+        "to choose",
+        sensor=sensor, columns=chosen, others=tuple(complete[1:]), listed=", ".join(chosen),
+        others_listed=_families(complete[1:]), option=COLUMN_OPTION[sensor],
+    )  # fmt: skip
+    return chosen, axes, incomplete, [said]
 
 
 def _declared_unit(
@@ -460,7 +479,7 @@ def _check_sensors(
     gyro: Channels | None,
     accel: Channels | None,
     names: Sequence[str],
-    incomplete: list[str],
+    incomplete: list[tuple[str, ...]],
     label: str,
 ) -> None:
     """Refuse a column chosen for both sensors, and a table where neither was found (the
@@ -468,15 +487,23 @@ def _check_sensors(
     shared = set(gyro.columns) & set(accel.columns) if gyro and accel else set()
     if shared:
         raise InputError(
-            f"{label}: the column {sorted(shared)[0]!r} is named for both the gyro and the "
-            "accelerometer; give --gyro-columns and --accel-columns different columns"
-        )
+            say("{label}: the column {column!r} is named for both the gyro and the "
+                "accelerometer; give {gyro} and {accel} different columns", label=label,
+                column=sorted(shared)[0], gyro=Option("gyro_columns"),
+                accel=Option("accel_columns"))
+        )  # fmt: skip
     if gyro is None and accel is None:
-        found = f" (incomplete: {'; '.join(incomplete)})" if incomplete else ""
+        found = f" (incomplete: {_families(incomplete)})" if incomplete else ""
         raise LogError(
-            f"{label}: no gyro or accelerometer columns{found} among {found_names(names)}; "
-            f"pass {COLUMN_OPTION['gyro']} and/or {COLUMN_OPTION['accel']}"
-        )
+            say("{label}: no gyro or accelerometer columns{incomplete} among {found}; pass "
+                "{gyro} and/or {accel}", label=label, incomplete=found, found=found_names(names),
+                gyro=COLUMN_OPTION["gyro"], accel=COLUMN_OPTION["accel"])
+        )  # fmt: skip
+
+
+def _families(families: Sequence[tuple[str, ...]]) -> str:
+    """``wx, wy; acc_z``: column families, for a message."""
+    return "; ".join(", ".join(f) for f in families)
 
 
 def _axes_of(chosen: tuple[str, ...], sensor: Sensor, parsed: dict[str, _Name]) -> tuple[str, ...]:

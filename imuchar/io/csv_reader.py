@@ -22,7 +22,8 @@ import pandas as pd
 from imuchar.errors import LogError, LogFormatError, ReadInterrupted, caused_by_interrupt
 from imuchar.io.columns import AccelUnit, GyroUnit, TimeUnit, select_columns, validate_options
 from imuchar.io.files import require_file, watch_interrupts
-from imuchar.io.tabular import build_log
+from imuchar.io.tabular import build_log, last_line_incomplete
+from imuchar.notices import Notice
 from imuchar.records import ImuLog
 
 __all__ = ["read_csv"]
@@ -75,15 +76,16 @@ def read_csv(
         ISO 8601 (``2024-03-01T12:00:00.005Z``, with or without a zone, ``T`` or a space) are
         read as date and time, in seconds from the first.
     gyro_scale, accel_scale : float, optional
-        Factor applied to the raw values before the unit (``--gyro-scale``): the unit per count
-        of a log of raw sensor counts (LSB), e.g. 0.00875 for 8.75 mdps/LSB with
+        Factor applied to the raw values before the unit: the unit per count of a log of raw
+        sensor counts (LSB), e.g. ``gyro_scale=0.00875`` for 8.75 mdps/LSB with
         ``gyro_unit="deg/s"``.
 
     Returns
     -------
     ImuLog
         Sensors in SI units (float64, shape (n, k) for k axes), time in float64 s sorted,
-        without repeated stamps, and ``warnings`` for sorting, duplicates, gaps and dropped lines.
+        without repeated stamps, and ``warnings`` (:class:`~imuchar.notices.Notice` records)
+        for sorting, duplicates, gaps and dropped lines.
 
     Raises
     ------
@@ -94,9 +96,11 @@ def read_csv(
     LogError
         If the file is empty, has no usable columns, non-numeric, NaN or infinite samples, no
         time column and no ``rate_hz``, or time that never advances.
+    OptionError
+        If ``rate_hz`` is not positive or ``time_unit`` not a choice.
     InputError
-        If an option is invalid (a unit of the wrong dimension, not one to three distinct
-        columns, rate not positive).
+        If another option is invalid (a unit of the wrong dimension, not one to three distinct
+        columns, a scale of 0).
 
     Notes
     -----
@@ -113,9 +117,9 @@ def read_csv(
     scan = _scan_csv(file, label)
     selection = select_columns(scan.names, label, opts)
     frame = _parse(file, label, scan, selection.columns)
-    notes: list[str] = []
+    notes: list[Notice] = []
     if scan.limit is not None:
-        notes.append(f"dropped the incomplete last line (data row {len(frame) + 1})")
+        notes.append(last_line_incomplete(len(frame) + 1))
     columns = {name: frame[name] for name in selection.columns}
     unterminated = scan.unterminated and scan.limit is None
     return build_log(label, "csv", columns, selection, opts, notes, unterminated=unterminated)

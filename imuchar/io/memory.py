@@ -10,6 +10,7 @@ import os
 from pathlib import Path
 
 from imuchar.errors import InputError
+from imuchar.notices import Option, say
 
 #: Bytes per message (or row) and per sensor axis at the peak of a read and analysis: the
 #: float64 sample arrays twice (while they are filled, then sorted into the series), each
@@ -69,13 +70,18 @@ def check_memory(label: str, n_samples: int, n_axes: int, *, one_sensor: bool) -
         return
     gb = 1e9
     start = (
-        f"{label}: {n_samples:,} samples need about {need / gb:.1f} GB to read and analyse, "
-        f"and this machine has {available / gb:.1f} GB available"
+        "{label}: {samples:,} samples need about {need_gb:.1f} GB to read and analyse, and "
+        "this machine has {available_gb:.1f} GB available; "
     )
+    sizes = {"samples": n_samples, "need_gb": need / gb, "available_gb": available / gb}
     half = needed_bytes(n_samples, 3)
     if not one_sensor and n_axes > 3 and half <= HEADROOM * available:
         raise InputError(
-            f"{start}; analyse one sensor at a time with --sensor gyro, then --sensor accel "
-            f"(about {half / gb:.1f} GB each)"
-        )
-    raise InputError(f"{start}; split the log into shorter parts, or use a larger machine")
+            say(start + "analyse one sensor at a time with {gyro}, then {accel} (about "
+                "{half_gb:.1f} GB each)", label=label, **sizes, gyro=Option("sensor", "gyro"),
+                accel=Option("sensor", "accel"), half_gb=half / gb)
+        )  # fmt: skip
+    raise InputError(
+        say(start + "split the log into shorter parts, or use a larger machine", label=label,
+            **sizes)
+    )  # fmt: skip

@@ -16,6 +16,7 @@ import re
 from typing import TYPE_CHECKING, Any
 
 from imuchar.errors import InputError
+from imuchar.notices import Option, say
 from imuchar.records import SI_UNIT, Sensor
 from imuchar.units import DEG, STANDARD_GRAVITY
 
@@ -135,27 +136,37 @@ def require_sensor_unit(unit: str, sensor: Sensor, label: str) -> float:
     Raises
     ------
     InputError
-        "--gyro-unit 'm/s': not an angular rate (angle/time); use e.g. rad/s, deg/s..."
+        "log.csv: gyro_unit='m/s' is not an angular rate (angle/time) that imuchar reads; pass
+        a unit such as rad/s, deg/s..." (``label`` first).
     """
     scale = sensor_unit_scale(unit, sensor)
     if scale is None:
         what, needs = _DIMENSION[sensor]
         raise InputError(
-            f"{label}: --{sensor}-unit {unit!r} is not {what} ({needs}) that imuchar reads; "
-            f"pass a unit such as {UNIT_EXAMPLES[sensor]}"
-        )
+            say("{label}: {option} is not {what} ({needs}) that imuchar reads; pass a unit such "
+                "as {examples}", label=label, option=Option(f"{sensor}_unit", unit), what=what,
+                needs=needs, examples=UNIT_EXAMPLES[sensor])
+        )  # fmt: skip
     return scale
 
 
 def require_scale(value: Any, sensor: Sensor, label: str) -> float:
-    """A raw-value scale factor (``--gyro-scale``): a finite number, not zero."""
+    """A raw-value scale factor (``gyro_scale``, ``accel_scale``): a finite number, not zero.
+
+    Raises
+    ------
+    InputError
+        If ``value`` is not one; ``label`` starts the message.
+    """
     try:
         scale = float(value)
     except (TypeError, ValueError):
         scale = math.nan
     if isinstance(value, bool) or not math.isfinite(scale) or scale == 0.0:
         raise InputError(
-            f"{label}: --{sensor}-scale must be a finite number other than 0 (the unit per raw "
-            f"count, e.g. 0.00875 for 8.75 mdps/LSB with --{sensor}-unit deg/s), got {value!r}"
-        )
+            say("{label}: {option} must be a finite number other than 0 (the unit per raw "
+                "count, e.g. 0.00875 for 8.75 mdps/LSB with {unit}), got {value!r}", label=label,
+                option=Option(f"{sensor}_scale"), unit=Option(f"{sensor}_unit", "deg/s"),
+                value=value)
+        )  # fmt: skip
     return scale

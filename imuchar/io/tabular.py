@@ -34,6 +34,7 @@ from imuchar.io.timing import (
     timing_warnings,
     uniform_time,
 )
+from imuchar.notices import Notice, Option, notice, say
 from imuchar.records import AXES, ImuLog, LogSource, Sensor, SensorSeries
 
 __all__ = ["TableFormat", "build_log", "require_file"]
@@ -84,12 +85,13 @@ def datetime_offsets(series: pd.Series, label: str) -> npt.NDArray[Any] | None:
         if wrong.any():
             rows = np.flatnonzero(wrong)
             raise LogError(
-                f"{label}: column {series.name!r} holds ISO 8601 date-times, but "
-                f"{rows.size} stamp(s) are not, the first {str(series.iloc[rows[0]])!r} at data "
-                "row "
-                f"{rows[0] + 1}; fix them (e.g. 2024-03-01T12:00:00.005Z), or pass --time-column "
-                "NAME to use another column"
-            )
+                say("{label}: column {column!r} holds ISO 8601 date-times, but {count} stamp(s) "
+                    "are not, the first {value!r} at data row {row}; fix them (e.g. "
+                    "2024-03-01T12:00:00.005Z), or pass {option} to use another column",
+                    label=label, column=series.name, count=rows.size,
+                    value=str(series.iloc[rows[0]]), row=int(rows[0]) + 1,
+                    option=COLUMN_OPTION["time"])
+            )  # fmt: skip
     else:
         return None
     if isinstance(stamps.dtype, pd.DatetimeTZDtype):
@@ -133,7 +135,7 @@ def _analyse_column(raw: npt.NDArray[Any], unit: str | None, label: str) -> Time
         steps = steps[steps > 0]
         unit = "ns" if integral and steps.size and np.median(steps) >= NS_MIN_STEP * stride else "s"
     divisor = TIME_DIVISOR[unit]
-    hint = "pass --time-column NAME to use another column"
+    hint = say("pass {option} to use another column", option=COLUMN_OPTION["time"])
     if raw.dtype.kind == "i" and unit == "ns":  # beyond 2**53: float64 would round twice
         return analyse_time_ns(raw, label=label, hint=hint)
     # The analysis may keep these stamps as its time_s: the column (read for this alone)
@@ -169,7 +171,7 @@ def build_log(
     columns: dict[str, pd.Series],
     selection: Selection,
     opts: TableOptions,
-    notes: list[str],
+    notes: list[Notice],
     *,
     unterminated: bool,
 ) -> ImuLog:
@@ -190,7 +192,7 @@ def build_log(
         Which column is time and which are each sensor's axes, with their declared units.
     opts : TableOptions
         The units, scales, time unit and rate the user gave.
-    notes : list of str
+    notes : list of Notice
         The reader's warnings (a dropped last line); appended to, after the choice's.
     unterminated : bool
         The file does not end with a newline: its last row may be cut short and is dropped.
@@ -200,7 +202,10 @@ def build_log(
     ImuLog
         Each sensor's samples in SI units (rad/s, m/s^2) as float64 (n, k), on the time of
         the time column (float64 s, sorted, without repeats) or of ``opts.rate_hz``; rows
-        with NaN, empty, infinite or absurd values dropped (they count as gaps).
+        with NaN, empty, infinite or absurd values dropped (they count as gaps); its
+        ``warnings`` are the choice's (``columns.*``), the dropped rows' (``rows.*``), the
+        overridden options' (``options.*``), the reader's ``notes`` and the time's
+        (``time.*``), in that order.
 
     Raises
     ------
@@ -289,18 +294,17 @@ def _drop_last_line(
     values: dict[str, npt.NDArray[Any]],
     not_number: dict[str, npt.NDArray[np.bool_]],
     bad: npt.NDArray[np.bool_],
-    notes: list[str],
+    notes: list[Notice],
 ) -> tuple[dict[str, npt.NDArray[Any]], dict[str, npt.NDArray[np.bool_]], npt.NDArray[np.bool_]]:
     """The arrays and masks of :func:`_values_of` without their last row, and a note appended
     to ``notes``: a file that does not end with a newline was cut short, perhaps inside a
     number (1.25e-05 cut to 1.25), so its last line cannot be trusted even when it parses."""
-    n_rows = bad.size
     notes.append(
-        f"dropped the incomplete last line (data row {n_rows})"
+        last_line_incomplete(bad.size)
         if bad[-1]
-        else f"dropped the last line (data row {n_rows}): the file does not end with a "
-        "newline, so the line may be cut short"
-    )
+        else notice("rows.last_line_unterminated", "dropped the last line (data row {row}): the "
+                    "file does not end with a newline, so the line may be cut short", row=bad.size)
+    )  # fmt: skip
     return (
         {k: v[:-1] for k, v in values.items()},
         {k: v[:-1] for k, v in not_number.items()},
@@ -326,17 +330,20 @@ def _refuse_text(
     if texts and all(np.flatnonzero(m).tolist() == [0] for m in texts.values()):
         shown = ", ".join(repr(str(columns[name].iloc[0])) for name in list(texts)[:4])
         raise LogError(
-            f"{label}: data row 1 is text, not numbers ({shown}): a second header line, with "
-            "units? delete it (and pass --gyro-unit or --accel-unit if it says deg/s or g)"
-        )
+            say("{label}: data row 1 is text, not numbers ({shown}): a second header line, with "
+                "units? delete it (and pass {gyro} or {accel} if it says deg/s or g)",
+                label=label, shown=shown, gyro=Option("gyro_unit"), accel=Option("accel_unit"))
+        )  # fmt: skip
     for name, mask in not_number.items():
         if mask.any():
             rows = np.flatnonzero(mask)
             raise LogError(
-                f"{label}: column {name!r} has {rows.size} non-numeric value(s), the first "
-                f"{str(columns[name].iloc[rows[0]])!r} at data row {rows[0] + 1}; fix them or "
-                f"pass {COLUMN_OPTION[role[name]]} to use other columns"
-            )
+                say("{label}: column {column!r} has {count} non-numeric value(s), the first "
+                    "{value!r} at data row {row}; fix them or pass {option} to use other "
+                    "columns", label=label, column=name, count=rows.size,
+                    value=str(columns[name].iloc[rows[0]]), row=int(rows[0]) + 1,
+                    option=COLUMN_OPTION[role[name]])
+            )  # fmt: skip
 
 
 def _drop_bad_rows(
@@ -344,12 +351,13 @@ def _drop_bad_rows(
     bad: npt.NDArray[np.bool_],
     sensor_columns: list[str],
     label: str,
-) -> tuple[dict[str, npt.NDArray[Any]], npt.NDArray[np.intp] | None, list[str]]:
+) -> tuple[dict[str, npt.NDArray[Any]], npt.NDArray[np.intp] | None, list[Notice]]:
     """The values without the rows that are ``bad`` (NaN, empty, infinite) or hold a sensor
     value beyond :data:`ABSURD_VALUE` in size (in the file's unit).
 
     Returns the values (``values`` itself if no row is dropped), the indices of the rows kept
-    (None: all of them) and one warning per kind of row dropped.
+    (None: all of them) and one notice per kind of row dropped (``rows.not_finite``,
+    ``rows.absurd``).
 
     Raises
     ------
@@ -378,20 +386,22 @@ def _drop_bad_rows(
     if bad.any():
         nan_rows = np.flatnonzero(bad)
         first = next(k for k, v in values.items() if not np.isfinite(v[nan_rows[0]]))
-        where = f"the first at data row {nan_rows[0] + 1} (column {first!r})"
         warnings.append(
-            f"dropped {nan_rows.size} row(s) with NaN, empty or infinite values, {where}; "
-            "they count as missing samples (gaps)"
-        )
+            notice("rows.not_finite", "dropped {count} row(s) with NaN, empty or infinite "
+                   "values, the first at data row {row} (column {column!r}); they count as "
+                   "missing samples (gaps)", count=nan_rows.size, row=int(nan_rows[0]) + 1,
+                   column=first)
+        )  # fmt: skip
     if absurd.any():
         big = np.flatnonzero(absurd)
         col = next(k for k in sensor_columns if abs(values[k][big[0]]) > ABSURD_VALUE)
         warnings.append(
-            f"dropped {big.size} row(s) with values beyond {ABSURD_VALUE:g} in size, the "
-            f"first at data row {big[0] + 1} (column {col!r}: "
-            f"{float(values[col][big[0]]):.3g}): damaged data, no IMU measures that; "
-            "they count as missing samples (gaps)"
-        )
+            notice("rows.absurd", "dropped {count} row(s) with values beyond {limit:g} in size, "
+                   "the first at data row {row} (column {column!r}: {value:.3g}): damaged data, "
+                   "no IMU measures that; they count as missing samples (gaps)",
+                   count=big.size, limit=ABSURD_VALUE, row=int(big[0]) + 1, column=col,
+                   value=float(values[col][big[0]]))
+        )  # fmt: skip
     rows_kept = np.flatnonzero(~drop)
     return {k: v[rows_kept] for k, v in values.items()}, rows_kept, warnings
 
@@ -405,14 +415,15 @@ def _time_of(
     n_rows: int,
     label: str,
     names: list[str],
-) -> tuple[TimeAnalysis, str, list[str]]:
+) -> tuple[TimeAnalysis, str, list[Notice]]:
     """The time of the ``n_rows`` rows kept: the analysis of the time column (``dated``: it
     holds date-times, now ns from the first), else ``k / opts.rate_hz`` s for the row numbers
     ``k`` kept (``rows_kept``; None: all).
 
     Returns the analysis, the :attr:`LogSource.time_source` (``column:NAME`` or ``rate``) and
-    the warnings for the options that the time column overrides (a time unit beside
-    date-times, a rate more than 1 % from the stamps').
+    the notices of the options that the time column overrides: a time unit beside date-times
+    (``options.time_unit_ignored``), a rate more than 1 % from the stamps'
+    (``options.rate_hz_ignored``).
 
     Raises
     ------
@@ -424,9 +435,10 @@ def _time_of(
     if selection.time is not None:
         if dated and opts.time_unit is not None:
             warnings.append(
-                f"--time-unit {opts.time_unit} ignored: the time column {selection.time!r} holds "
-                "date-times, read as seconds from the first"
-            )
+                notice("options.time_unit_ignored", "{option} ignored: the time column "
+                       "{column!r} holds date-times, read as seconds from the first",
+                       option=Option("time_unit", opts.time_unit), column=selection.time)
+            )  # fmt: skip
         analysis = _analyse_column(
             values[selection.time],
             "ns" if dated else opts.time_unit or selection.time_unit,
@@ -435,15 +447,18 @@ def _time_of(
         measured = analysis.timing.rate_hz
         if opts.rate_hz is not None and abs(measured / opts.rate_hz - 1.0) > 0.01:
             warnings.append(
-                f"--rate {opts.rate_hz:g} Hz ignored: the time column {selection.time!r} "
-                f"gives {measured:.6g} Hz"
-            )
+                notice("options.rate_hz_ignored", "{option} Hz ignored: the time column "
+                       "{column!r} gives {measured_hz:.6g} Hz",
+                       option=Option("rate_hz", opts.rate_hz), column=selection.time,
+                       measured_hz=measured)
+            )  # fmt: skip
         return analysis, f"column:{str(selection.time).strip()}", warnings
     if opts.rate_hz is None:
         raise LogError(
-            f"{label}: no time column among {found_names(names)}; pass --time-column NAME, "
-            "or --rate HZ if the samples are evenly spaced"
-        )
+            say("{label}: no time column among {found}; pass {column}, or {rate} if the samples "
+                "are evenly spaced", label=label, found=found_names(names),
+                column=COLUMN_OPTION["time"], rate=Option("rate_hz", "HZ", placeholder=True))
+        )  # fmt: skip
     analysis = uniform_time(n_rows, opts.rate_hz, label=label, hint="give a longer log")
     if rows_kept is not None:  # the dropped rows leave gaps in the k / rate stamps
         analysis = analyse_time(
@@ -478,9 +493,11 @@ def _series_of(
     said = 1.0 if ch.unit is None else sensor_unit_scale(ch.unit, sensor)
     if option is not None and ch.unit is not None and factor != said:
         raise LogError(
-            f"{label}: the {sensor} columns say {ch.unit} but --{sensor}-unit is {option}; "
-            f"pass --{sensor}-unit {ch.unit}, or rename the columns"
-        )
+            say("{label}: the {sensor} columns say {said} but {option} is {given}; pass {fix}, "
+                "or rename the columns", label=label, sensor=sensor, said=ch.unit,
+                option=Option(f"{sensor}_unit"), given=option,
+                fix=Option(f"{sensor}_unit", ch.unit))
+        )  # fmt: skip
     factor = said if option is None else factor
     assert factor is not None  # the options and the names were checked
     factor *= opts.scale_of(sensor) or 1.0
@@ -501,4 +518,12 @@ def _series_of(
         timing=analysis.timing,
         columns=tuple(str(c).strip() for c in ch.columns),
         axes=None if ch.axes == AXES else ch.axes,
+    )
+
+
+def last_line_incomplete(row: int) -> Notice:
+    """``rows.last_line_incomplete``: the last line, data row ``row``, was cut short and is
+    dropped (a CSV reader's note for :func:`build_log`)."""
+    return notice(
+        "rows.last_line_incomplete", "dropped the incomplete last line (data row {row})", row=row
     )

@@ -15,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.errors import InputError, LogError
+from imuchar.notices import Message, Notice, notice, say
 from imuchar.records import Gap, Timing
 
 __all__ = [
@@ -71,15 +72,16 @@ class TimeAnalysis:
         (:attr:`notes`), the stamps that follow it are shifted to come after the ones before.
     timing : Timing
         Rate, period, counts of sorted and dropped samples, and the gaps.
-    notes : tuple of str
-        One line each for what else the stamps say: clock resets, irregular stamps, a rate
-        that changes within the log.
+    notes : tuple of Notice
+        One each for what else the stamps say: clock resets (``time.clock_reset``,
+        ``time.clock_resets_more``), irregular stamps (``time.irregular``), a rate that
+        changes within the log (``time.rate_changes``).
     """
 
     kept_index: npt.NDArray[np.intp] | None
     time_s: npt.NDArray[np.float64]
     timing: Timing
-    notes: tuple[str, ...] = ()
+    notes: tuple[Notice, ...] = ()
 
     @cached_property
     def keep(self) -> npt.NDArray[np.intp]:
@@ -106,7 +108,7 @@ def analyse_time(
     *,
     gap_factor: float = GAP_FACTOR,
     label: str = "the time stamps",
-    hint: str = "check where the time stamps come from",
+    hint: str | Message = "check where the time stamps come from",
 ) -> TimeAnalysis:
     """Sort time stamps, drop repeated ones, find the gaps and the nominal rate.
 
@@ -118,8 +120,9 @@ def analyse_time(
         A period longer than ``gap_factor`` nominal periods is reported as a :class:`Gap`.
     label : str, optional
         How error messages name the stamps, e.g. ``"log.csv column 't'"``.
-    hint : str, optional
-        What error messages tell the user to do.
+    hint : str or Message, optional
+        What error messages tell the user to do (a :class:`~imuchar.notices.Message` when it
+        names an option).
 
     Returns
     -------
@@ -153,7 +156,9 @@ def analyse_time(
     return _analyse(t, False, gap_factor, label, hint)
 
 
-def analyse_own_time(time_s: npt.NDArray[np.float64], *, label: str, hint: str) -> TimeAnalysis:
+def analyse_own_time(
+    time_s: npt.NDArray[np.float64], *, label: str, hint: str | Message
+) -> TimeAnalysis:
     """:func:`analyse_time` of float64 stamps the caller gives away: when nothing is sorted
     or dropped, ``time_s`` is the result's :attr:`TimeAnalysis.time_s` (no copy)."""
     return _analyse(time_s, False, GAP_FACTOR, label, hint, own=True)
@@ -164,7 +169,7 @@ def analyse_time_ns(
     *,
     gap_factor: float = GAP_FACTOR,
     label: str = "the time stamps",
-    hint: str = "check where the time stamps come from",
+    hint: str | Message = "check where the time stamps come from",
 ) -> TimeAnalysis:
     """:func:`analyse_time` for integer nanosecond stamps, exact however large they are.
 
@@ -234,7 +239,12 @@ def _mean_within(periods: npt.NDArray[Any], centre: float, tolerance: float) -> 
 
 
 def _analyse(
-    t: npt.NDArray[Any], in_ns: bool, gap_factor: float, label: str, hint: str, own: bool = False
+    t: npt.NDArray[Any],
+    in_ns: bool,
+    gap_factor: float,
+    label: str,
+    hint: str | Message,
+    own: bool = False,
 ) -> TimeAnalysis:
     """The core of both analyses.
 
@@ -248,11 +258,11 @@ def _analyse(
     kept = _order(t, np.diff(t) if notes else steps)
     del steps
     if kept.stamps.size < 2:
-        unit = " ns" if in_ns else ""
-        raise LogError(
-            f"time never advances in {label}: all {t.size} stamps equal {t[0].item()!r}{unit}; "
-            f"{hint}"
-        )
+        said = say(
+            "time never advances in {label}: all {count} stamps equal {value!r}{unit}",
+            label=label, count=t.size, value=t[0].item(), unit=" ns" if in_ns else "",
+        )  # fmt: skip
+        raise LogError(_hinted(said, hint))
     periods, unit_s = kept.periods, 1e-9 if in_ns else 1.0
     period = _nominal_period(periods)
     if in_ns:
@@ -275,7 +285,7 @@ def _analyse(
 
 
 def _check_stamps(
-    t: npt.NDArray[Any], in_ns: bool, gap_factor: float, label: str, hint: str
+    t: npt.NDArray[Any], in_ns: bool, gap_factor: float, label: str, hint: str | Message
 ) -> None:
     """Refuse stamps that cannot be analysed: not one-dimensional, NaN or infinite, fewer
     than two; and a ``gap_factor`` (in nominal periods) that is not above 1.
@@ -295,14 +305,22 @@ def _check_stamps(
         finite = np.isfinite(t)
         if not finite.all():
             bad = np.flatnonzero(~finite)
-            raise LogError(
-                f"{label}: {bad.size} time stamps are NaN or infinite (first at index "
-                f"{bad[0]}, {float(t[bad[0]])!r}); {hint}"
-            )
+            said = say(
+                "{label}: {count} time stamps are NaN or infinite (first at index {index}, "
+                "{value!r})",
+                label=label, count=bad.size, index=int(bad[0]), value=float(t[bad[0]]),
+            )  # fmt: skip
+            raise LogError(_hinted(said, hint))
     if t.size < 2:
         unit = " ns" if in_ns else ""
         got = "no time stamp" if t.size == 0 else f"a single time stamp ({t[0].item()!r}{unit})"
-        raise LogError(f"time never advances in {label}: {got}; {hint}")
+        said = say("time never advances in {label}: {got}", label=label, got=got)
+        raise LogError(_hinted(said, hint))
+
+
+def _hinted(message: Message, hint: str | Message) -> Message:
+    """``message``, then ``"; "`` and ``hint`` (a message rendered with the same namer)."""
+    return Message(message.template + "; {hint}", {**message.fields, "hint": hint})
 
 
 @dataclass(frozen=True)
@@ -377,7 +395,7 @@ def _gaps(
 
 def _rebase_resets(
     t: npt.NDArray[Any], steps: npt.NDArray[Any], gap_factor: float, unit_s: float
-) -> tuple[npt.NDArray[Any], list[str]]:
+) -> tuple[npt.NDArray[Any], list[Notice]]:
     """Stamps with each clock reset undone, and a note per reset (none: ``t`` itself).
 
     A clock reset is a step back by more than ``gap_factor`` typical periods followed by a
@@ -417,13 +435,22 @@ def _rebase_resets(
     for i in back[:3].tolist():
         jump = float(t[i].item() - t[i + 1].item()) * unit_s
         notes.append(
-            f"time jumps back by {jump:.6g} s between samples {i} and {i + 1} (a clock "
-            "reset?); the "
-            f"{edges[edges.index(i + 1) + 1] - i - 1} samples after it are kept as a separate "
-            "segment, placed after the ones before it (so the time stamps shown there are shifted)"
-        )
+            notice(
+                "time.clock_reset",
+                "time jumps back by {jump_s:.6g} s between samples {before} and {after} (a "
+                "clock reset?); the {count} samples after it are kept as a separate segment, "
+                "placed after the ones before it (so the time stamps shown there are shifted)",
+                jump_s=jump, before=i, after=i + 1, count=edges[edges.index(i + 1) + 1] - i - 1,
+            )
+        )  # fmt: skip
     if back.size > 3:
-        notes.append(f"... and {back.size - 3} more clock resets, handled alike")
+        notes.append(
+            notice(
+                "time.clock_resets_more",
+                "... and {count} more clock resets, handled alike",
+                count=int(back.size) - 3,
+            )
+        )
     return shifted, notes
 
 
@@ -434,8 +461,10 @@ def _regularity_notes(
     time_s: npt.NDArray[np.float64],
     unit_s: float,
     n_stamps: int,
-) -> list[str]:
-    """Irregular stamps, or a rate that changes within the log: one line each, or none."""
+) -> list[Notice]:
+    """Irregular stamps (``time.irregular``), or a rate that changes within the log
+    (``time.rate_changes``): one notice each, or none.  ``periods`` and ``period`` are in s
+    per ``unit_s``, ``time_s`` (the kept stamps) in s."""
     if n_stamps < _CHECK_MIN_SAMPLES or not period > 0:
         return []
     notes = []
@@ -444,10 +473,14 @@ def _regularity_notes(
     share = float(np.mean(np.abs(within - period) <= 0.05 * period)) if within.size else 0.0
     if share < REGULAR_SHARE:
         notes.append(
-            f"only {share:.0%} of the periods between stamps are within 5 % of the nominal "
-            f"{period * unit_s * 1e3:.6g} ms: the stamps are irregular (two sensors or rates "
-            "mixed on one topic, or receive times?), so the rate and the curves may be wrong"
-        )
+            notice(
+                "time.irregular",
+                "only {share:.0%} of the periods between stamps are within 5 % of the nominal "
+                "{period_ms:.6g} ms: the stamps are irregular (two sensors or rates mixed on "
+                "one topic, or receive times?), so the rate and the curves may be wrong",
+                share=share, period_ms=period * unit_s * 1e3,
+            )
+        )  # fmt: skip
     n_blocks = min(20, periods.size // 50)
     if n_blocks >= 2:
         blocks = np.array_split(periods, n_blocks)
@@ -460,16 +493,23 @@ def _regularity_notes(
             when = float(time_s[min(start, time_s.size - 1)] - time_s[0])
             rates = (1.0 / (first * unit_s), 1.0 / (medians[k] * unit_s))
             notes.append(
-                f"the sample rate changes within the log, from {rates[0]:.6g} Hz to "
-                f"{rates[1]:.6g} Hz about {when:.6g} s in; the curves take "
-                f"{1.0 / (period * unit_s):.6g} Hz throughout and are biased: analyse the "
-                "parts apart"
-            )
+                notice(
+                    "time.rate_changes",
+                    "the sample rate changes within the log, from {from_hz:.6g} Hz to "
+                    "{to_hz:.6g} Hz about {at_s:.6g} s in; the curves take {rate_hz:.6g} Hz "
+                    "throughout and are biased: analyse the parts apart",
+                    from_hz=rates[0], to_hz=rates[1], at_s=when, rate_hz=1.0 / (period * unit_s),
+                )
+            )  # fmt: skip
     return notes
 
 
 def uniform_time(
-    n_samples: int, rate_hz: float, *, label: str = "the log", hint: str = "record for longer"
+    n_samples: int,
+    rate_hz: float,
+    *,
+    label: str = "the log",
+    hint: str | Message = "record for longer",
 ) -> TimeAnalysis:
     """Time stamps ``t = k / rate_hz`` for a log without time (the rate came from an option).
 
@@ -479,8 +519,10 @@ def uniform_time(
         Number of samples n.
     rate_hz : float
         Sample rate, Hz; finite and positive.
-    label, hint : str, optional
-        How error messages name the log, and what they tell the user to do.
+    label : str, optional
+        How error messages name the log.
+    hint : str or Message, optional
+        What they tell the user to do.
 
     Returns
     -------
@@ -499,7 +541,10 @@ def uniform_time(
     if not (np.isfinite(rate) and rate > 0.0):
         raise InputError(f"{label}: the rate must be a positive number of Hz, got {rate_hz!r}")
     if n_samples < 2:
-        raise LogError(f"time never advances in {label}: {_count(n_samples, 'sample')}; {hint}")
+        said = say(
+            "time never advances in {label}: {got}", label=label, got=_count(n_samples, "sample")
+        )
+        raise LogError(_hinted(said, hint))
     time_s = np.arange(n_samples, dtype=np.float64) / rate
     timing = Timing(
         rate_hz=rate,
@@ -511,8 +556,9 @@ def uniform_time(
     return TimeAnalysis(kept_index=None, time_s=time_s, timing=timing)
 
 
-def timing_warnings(timing: Timing) -> tuple[str, ...]:
-    """One line for the user per thing the time stamps needed: sorting, duplicates, gaps.
+def timing_warnings(timing: Timing) -> tuple[Notice, ...]:
+    """One notice per thing the time stamps needed: sorting (``time.sorted``), duplicates
+    (``time.duplicates``), gaps (``time.gaps``).
 
     Parameters
     ----------
@@ -520,29 +566,48 @@ def timing_warnings(timing: Timing) -> tuple[str, ...]:
 
     Returns
     -------
-    tuple of str
+    tuple of Notice
         Empty when the stamps were in order, unique and without gaps.
     """
-    lines: list[str] = []
+    lines: list[Notice] = []
     if timing.n_out_of_order:
+        n = timing.n_out_of_order
         lines.append(
-            f"sorted the samples by time: {_count(timing.n_out_of_order, 'time stamp')} "
-            "went back in time"
+            notice(
+                "time.sorted",
+                f"sorted the samples by time: {{count}} {_noun(n, 'time stamp')} went back in time",
+                count=n,
+            )
         )
     if timing.n_duplicates:
+        n = timing.n_duplicates
         lines.append(
-            f"dropped {_count(timing.n_duplicates, 'sample')} that repeated the time stamp "
-            "before them"
+            notice(
+                "time.duplicates",
+                f"dropped {{count}} {_noun(n, 'sample')} that repeated the time stamp before them",
+                count=n,
+            )
         )
     if timing.gaps:
         longest = max(timing.gaps, key=lambda g: g.length_s)
+        n, missing = len(timing.gaps), timing.missing
         lines.append(
-            f"{_count(len(timing.gaps), 'gap')} in the time stamps, "
-            f"{_count(timing.missing, 'sample')} missing in total; the longest is "
-            f"{longest.length_s:.6g} s ({_count(longest.missing, 'sample')}) after "
-            f"t = {longest.start_s:.10g} s"
-        )
+            notice(
+                "time.gaps",
+                f"{{count}} {_noun(n, 'gap')} in the time stamps, {{missing}} "
+                f"{_noun(missing, 'sample')} missing in total; the longest is {{longest_s:.6g}} s "
+                f"({{longest_missing}} {_noun(longest.missing, 'sample')}) after "
+                "t = {after_s:.10g} s",
+                count=n, missing=missing, longest_s=longest.length_s,
+                longest_missing=longest.missing, after_s=longest.start_s,
+            )
+        )  # fmt: skip
     return tuple(lines)
+
+
+def _noun(n: int, noun: str) -> str:
+    """``sample`` for 1, else ``samples``."""
+    return noun if n == 1 else f"{noun}s"
 
 
 def _count(n: int, noun: str) -> str:

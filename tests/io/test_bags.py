@@ -124,9 +124,9 @@ def test_a_driver_that_logs_deg_s_and_g_is_converted_on_request(
     assert milli.gyro is not None and milli.accel is not None
     np.testing.assert_allclose(milli.gyro.data, log.gyro.data * 2e-3, rtol=1e-15)
     np.testing.assert_allclose(milli.accel.data, log.accel.data * 9.80665e-3, rtol=1e-15)
-    with pytest.raises(InputError, match=r"--gyro-unit 'm/s' is not an angular rate"):
+    with pytest.raises(InputError, match=r"gyro_unit='m/s' is not an angular rate"):
         read_log(path, ReadOptions(gyro_unit="m/s"))
-    with pytest.raises(InputError, match=r"--accel-scale must be a finite number other than 0"):
+    with pytest.raises(InputError, match=r"accel_scale must be a finite number other than 0"):
         read_log(path, ReadOptions(accel_scale=0.0))
 
 

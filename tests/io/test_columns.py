@@ -8,9 +8,19 @@ from typing import Any
 import numpy as np
 import pytest
 
+from imuchar.cli.names import flag_names
 from imuchar.errors import InputError, LogError, OptionError
 from imuchar.io import ReadOptions, read_log
+from imuchar.io.csv_reader import read_csv
+from imuchar.io.parquet_reader import read_parquet
+from imuchar.notices import Notice
 from tests.io.helpers import G, gyro_of, message, samples, stamped, write_csv
+
+
+def _one(warnings: tuple[Notice, ...], code: str) -> Notice:
+    (found,) = [w for w in warnings if w.code == code]
+    return found
+
 
 # --- column detection and units ------------------------------------------------------------
 
@@ -80,7 +90,27 @@ def test_incomplete_and_duplicate_families_warn(tmp_path: Path) -> None:
     names = ["t", "gyro_x", "gyro_y", "gyro_z", "ax", "ay", "az", "wx", "wy"]
     log = read_log(write_csv(tmp_path / "log.csv", names, rows))
     assert log.gyro is not None and log.gyro.columns == ("gyro_x", "gyro_y", "gyro_z")
-    assert any("incomplete" in w and "wx, wy" in w for w in log.warnings)
+    ignored = _one(log.warnings, "columns.incomplete_ignored")
+    assert ignored.fields["families"] == (("wx", "wy"),) and ignored.channel is None
+    assert str(ignored) == "ignored incomplete axis columns: wx, wy"
+
+
+def test_several_time_columns_and_families_warn_naming_the_option(tmp_path: Path) -> None:
+    rows = np.column_stack([np.arange(20) / 10.0, np.arange(20) / 10.0, samples(20)])
+    names = ["t", "time", "gx", "gy", "gz", "wx", "wy", "wz"]
+    log = read_log(write_csv(tmp_path / "log.csv", names, rows))
+    time = _one(log.warnings, "columns.several_time")
+    assert time.fields["column"] == "t" and time.fields["columns"] == ("t", "time")
+    assert (
+        str(time) == "several time columns ('t', 'time'); used 't'; pass time_column=NAME to choose"
+    )
+    family = _one(log.warnings, "columns.several_families")
+    assert family.fields["sensor"] == "gyro" and family.fields["columns"] == ("gx", "gy", "gz")
+    assert family.fields["others"] == (("wx", "wy", "wz"),)
+    assert str(family).endswith("and not wx, wy, wz; pass gyro_columns=X,Y,Z to choose")
+    # the CLI spells the options as its flags
+    assert family.render(flag_names()).endswith("pass --gyro-columns X,Y,Z to choose")
+    assert time.render(flag_names()).endswith("pass --time-column NAME to choose")
 
 
 def test_deg_s_and_g_options_convert_to_si(tmp_path: Path) -> None:
@@ -129,16 +159,21 @@ def test_euroc_header(tmp_path: Path) -> None:
 def test_unit_in_name_conflicting_with_option_is_an_error(tmp_path: Path) -> None:
     names = ["t", "gx [deg/s]", "gy [deg/s]", "gz [deg/s]"]
     path = write_csv(tmp_path / "log.csv", names, stamped()[:, :4])
-    with pytest.raises(LogError, match="say deg/s but --gyro-unit is rad/s") as info:
+    with pytest.raises(LogError, match="say deg/s but gyro_unit is rad/s") as info:
         read_log(path, ReadOptions(gyro_unit="rad/s"))
     assert str(path) in message(info)
+    assert info.value.render(flag_names()).endswith(
+        "say deg/s but --gyro-unit is rad/s; pass --gyro-unit deg/s, or rename the columns"
+    )
     assert read_log(path, ReadOptions(gyro_unit="deg/s")).gyro is not None
 
 
 def test_unknown_unit_in_a_name_is_an_error(tmp_path: Path) -> None:
     names = ["t", "gx [bogus/s]", "gy [bogus/s]", "gz [bogus/s]"]
     path = write_csv(tmp_path / "log.csv", names, stamped()[:, :4])
-    with pytest.raises(LogError, match=r"unit 'bogus/s'.*--gyro-unit with a unit such as") as info:
+    with pytest.raises(
+        LogError, match=r"unit 'bogus/s'.*pass gyro_unit with a unit such as"
+    ) as info:
         read_log(path)
     assert str(path) in message(info)
     log = read_log(path, ReadOptions(gyro_unit="deg/s"))  # the option says what the unit is
@@ -155,28 +190,36 @@ def test_no_usable_columns_lists_what_was_found(tmp_path: Path) -> None:
     text = message(info)
     assert str(path) in text
     assert "'temp', 'pressure'" in text
-    assert "--gyro-columns X,Y,Z" in text and "--accel-columns X,Y,Z" in text
+    assert "pass gyro_columns=X,Y,Z and/or accel_columns=X,Y,Z" in text
+    flags = info.value.render(flag_names())
+    assert flags.endswith("pass --gyro-columns X,Y,Z and/or --accel-columns X,Y,Z")
 
 
 def test_named_column_that_does_not_exist(tmp_path: Path) -> None:
     path = write_csv(tmp_path / "log.csv", ["t", "gx", "gy", "gz"], np.ones((5, 4)))
-    with pytest.raises(LogError, match=r"no column 'wx' .*--gyro-columns X,Y,Z") as info:
+    with pytest.raises(
+        LogError, match=r"no column 'wx' \(from gyro_columns\).*gyro_columns=X,Y,Z"
+    ) as info:
         read_log(path, ReadOptions(gyro_columns=("wx", "wy", "wz")))
     assert str(path) in message(info)
-    with pytest.raises(LogError, match=r"no column 'clock'.*--time-column NAME"):
+    with pytest.raises(LogError, match=r"no column 'clock'.*time_column=NAME") as info:
         read_log(path, ReadOptions(time_column="clock"))
-    with pytest.raises(InputError, match="--gyro-columns needs one to three column names"):
+    assert "(from --time-column)" in info.value.render(flag_names())
+    with pytest.raises(InputError, match="gyro_columns needs one to three column names"):
         read_log(path, ReadOptions(gyro_columns=("gx", "gy", "gz", "t")))
 
 
 @pytest.mark.parametrize(
     ("options", "option"),
     [
-        ({"gyro_unit": "m/s"}, "--gyro-unit 'm/s' is not an angular rate .*such as rad/s"),
-        ({"accel_unit": "deg/s"}, r"--accel-unit 'deg/s' is not an acceleration .*m/s\^2"),
-        ({"accel_unit": "kg"}, r"--accel-unit 'kg' is not an acceleration"),
-        ({"gyro_scale": 0.0}, r"--gyro-scale must be a finite number other than 0"),
-        ({"gyro_columns": ("gx", "GX")}, r"--gyro-columns names the column 'GX' more than once"),
+        ({"gyro_unit": "m/s"}, "gyro_unit='m/s' is not an angular rate .*such as rad/s"),
+        ({"accel_unit": "deg/s"}, r"accel_unit='deg/s' is not an acceleration .*m/s\^2"),
+        ({"accel_unit": "kg"}, r"accel_unit='kg' is not an acceleration"),
+        (
+            {"gyro_scale": 0.0},
+            r"gyro_scale must be a finite number other than 0 .*gyro_unit='deg/s'",
+        ),
+        ({"gyro_columns": ("gx", "GX")}, r"gyro_columns names the column 'GX' more than once"),
     ],
 )
 def test_bad_options(tmp_path: Path, options: dict[str, Any], option: str) -> None:
@@ -205,6 +248,25 @@ def test_options_out_of_their_range_are_usage_errors_naming_the_keyword(
     assert info.value.value == next(iter(options.values()))
 
 
+@pytest.mark.parametrize("read", [read_csv, read_parquet])
+@pytest.mark.parametrize(
+    ("options", "said"),
+    [
+        ({"rate_hz": -3.0}, "rate_hz=-3.0: give a positive number of Hz"),
+        ({"rate_hz": "fast"}, "rate_hz='fast': give a positive number of Hz"),
+        ({"rate_hz": True}, "rate_hz=True: give a positive number of Hz"),
+        ({"time_unit": "min"}, r"time_unit='min': not a choice \(one of s, ms, us, ns\)"),
+    ],
+)
+def test_readers_called_with_keywords_refuse_as_read_log_does(
+    tmp_path: Path, read: Any, options: dict[str, Any], said: str
+) -> None:
+    path = write_csv(tmp_path / "log.csv", ["t", "gx", "gy", "gz"], stamped()[:, :4])
+    with pytest.raises(OptionError, match=said) as info:
+        read(path, **options)
+    assert info.value.option == next(iter(options))
+
+
 # --- fewer than three axes, and units beyond rad/s, deg/s, m/s^2, g ------------------------
 
 
@@ -214,7 +276,7 @@ def test_a_single_axis_is_read_and_named_by_its_axis(tmp_path: Path) -> None:
     log = read_log(path)  # detected: the only gyro column, the z axis
     assert gyro_of(log).data.shape == (50, 1) and log.accel is None
     assert gyro_of(log).channel_names == ("gyro_z",)
-    assert not any("incomplete" in w for w in log.warnings)
+    assert log.warnings == ()
     np.testing.assert_array_equal(gyro_of(log).data[:, 0], rows[:, 1])
     # named with the option: the name says the axis, else the first one (x)
     names = ["t", "gz", "rate"]
@@ -240,7 +302,9 @@ def test_a_complete_family_is_preferred_to_a_partial_one(tmp_path: Path) -> None
     names = ["t", "wz", "gx", "gy", "gz", "ax", "ay", "az"]
     log = read_log(write_csv(tmp_path / "log.csv", names, rows))
     assert gyro_of(log).columns == ("gx", "gy", "gz")
-    assert any("ignored incomplete axis columns: wz" in w for w in log.warnings)
+    assert str(_one(log.warnings, "columns.incomplete_ignored")) == (
+        "ignored incomplete axis columns: wz"
+    )
 
 
 def test_a_column_named_twice_is_refused_in_one_line(tmp_path: Path) -> None:
@@ -248,7 +312,7 @@ def test_a_column_named_twice_is_refused_in_one_line(tmp_path: Path) -> None:
     with pytest.raises(InputError) as info:
         read_log(path, ReadOptions(gyro_columns="gyro_x,gyro_x,gyro_x"))
     text = message(info)
-    assert str(path) in text and "--gyro-columns names the column 'gyro_x' more than once" in text
+    assert str(path) in text and "gyro_columns names the column 'gyro_x' more than once" in text
     assert "give each axis its own column" in text
     with pytest.raises(InputError, match="named for both the gyro and the accelerometer"):
         read_log(path, ReadOptions(gyro_columns="gyro_x", accel_columns="gyro_x,gyro_y"))
@@ -309,6 +373,8 @@ def test_raw_counts_are_scaled_before_the_unit(tmp_path: Path) -> None:
 def test_a_unit_in_the_names_that_the_option_contradicts(tmp_path: Path) -> None:
     names = ["t", "gx [mrad/s]", "gy [mrad/s]", "gz [mrad/s]"]
     path = write_csv(tmp_path / "log.csv", names, stamped()[:, :4])
-    with pytest.raises(LogError, match=r"say mrad/s but --gyro-unit is deg/s; pass --gyro-unit"):
+    with pytest.raises(
+        LogError, match=r"say mrad/s but gyro_unit is deg/s; pass gyro_unit='mrad/s'"
+    ):
         read_log(path, ReadOptions(gyro_unit="deg/s"))
     assert read_log(path, ReadOptions(gyro_unit="mrad/s")).gyro is not None

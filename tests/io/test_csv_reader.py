@@ -19,7 +19,9 @@ def test_windows_text_with_bom_and_crlf(tmp_path: Path) -> None:
     log = read_log(path)
     assert gyro_of(log).timing.n_samples == 2
     assert log.source.time_source == "column:t"
-    assert log.warnings == ("dropped the incomplete last line (data row 3)",)
+    assert [(w.code, w.fields["row"], str(w)) for w in log.warnings] == [
+        ("rows.last_line_incomplete", 3, "dropped the incomplete last line (data row 3)")
+    ]
 
 
 @pytest.mark.parametrize("content", ["", "\n\n  \n"])
@@ -40,18 +42,20 @@ def test_partial_last_line_is_dropped_with_a_warning(tmp_path: Path) -> None:
     assert log.gyro is not None
     assert log.gyro.timing.n_samples == 20
     assert log.gyro.time_s[-1] == 1700000000.19  # still integer ns, converted exactly
-    assert log.warnings == ("dropped the incomplete last line (data row 21)",)
+    assert [str(w) for w in log.warnings] == ["dropped the incomplete last line (data row 21)"]
     # a number cut short without a final newline is dropped too
     path.write_text("t,gx,gy,gz\n0,1,2,3\n0.1,1,2,3\n0.2,1,2,3\n0.3,1,2,3e")
     log = read_log(path)
     assert log.gyro is not None and log.gyro.timing.n_samples == 3
-    assert "incomplete last line" in log.warnings[0]
+    assert log.warnings[0].code == "rows.last_line_incomplete"
+    assert "incomplete last line" in str(log.warnings[0])
     # so is a last line that parses but has no final newline: it may be cut inside a number
     # (1.25e-05 cut to 1.25 parses and would be a spike of 10^5 sigma at the end)
     path.write_text("t,gx,gy,gz\n0,1,2,3\n0.1,1,2,3\n0.2,1,2,3\n0.3,1,2,3")
     log = read_log(path)
     assert gyro_of(log).timing.n_samples == 3
-    assert "the file does not end with a newline" in log.warnings[0]
+    assert log.warnings[0].code == "rows.last_line_unterminated"
+    assert "the file does not end with a newline" in str(log.warnings[0])
 
 
 def test_other_delimiters(tmp_path: Path) -> None:
@@ -115,7 +119,7 @@ def test_iso_stamps_get_the_usual_timing_checks(tmp_path: Path) -> None:
     assert timing.n_out_of_order == 1 and timing.n_duplicates == 1
     assert len(timing.gaps) == 1 and timing.gaps[0].missing == 50
     assert gyro_of(log).time_s[-1] == pytest.approx(2.99, abs=1e-9)
-    text = " ".join(log.warnings)
+    text = " ".join(map(str, log.warnings))
     assert "sorted the samples by time" in text and "1 gap in the time stamps" in text
 
 

@@ -39,7 +39,7 @@ def test_too_large_for_memory_is_refused_up_front_with_the_way_out(
         read_log(path)
     text = str(info.value)
     assert text.startswith(f"{path}: 1,000 samples need about")
-    assert "analyse one sensor at a time with --sensor gyro, then --sensor accel" in text
+    assert "analyse one sensor at a time with sensor='gyro', then sensor='accel'" in text
     alone = read_log(path, ReadOptions(sensor="gyro"))
     assert alone.gyro is not None and alone.accel is None
     monkeypatch.setattr(memory, "available_bytes", lambda: one // 2)

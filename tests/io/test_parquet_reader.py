@@ -25,8 +25,9 @@ def test_nulls_in_parquet_are_nan(tmp_path: Path) -> None:
     assert log.gyro is not None and log.gyro.data.shape == (2, 3)
     assert (
         "dropped 1 row(s) with NaN, empty or infinite values, the first at data row 2 "
-        "(column 'gx')" in log.warnings[0]
+        "(column 'gx')" in str(log.warnings[0])
     )
+    assert log.warnings[0].code == "rows.not_finite" and log.warnings[0].fields["column"] == "gx"
 
 
 def _write(path: Path, columns: dict[str, object], row_group_size: int = 1000) -> None:

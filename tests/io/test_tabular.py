@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from imuchar.cli.names import flag_names
 from imuchar.errors import LogError, LogNotFoundError, OptionError
 from imuchar.io import ReadOptions, read_log
 from tests.io.helpers import AXES, gyro_of, message, samples, stamped, write_csv
@@ -70,8 +71,9 @@ def test_out_of_order_duplicated_and_gapped_time_in_a_file(tmp_path: Path) -> No
     order = log.gyro.data[:, 0]
     assert order[39:41].tolist() == [41.0, 40.0]
     assert 21.0 not in order
-    assert len(log.warnings) == 3
-    assert any("10 samples missing" in w for w in log.warnings)
+    assert [w.code for w in log.warnings] == ["time.sorted", "time.duplicates", "time.gaps"]
+    assert log.warnings[2].fields["missing"] == 10
+    assert "10 samples missing" in str(log.warnings[2])
 
 
 def test_rate_only_file(tmp_path: Path) -> None:
@@ -91,7 +93,10 @@ def test_time_column_wins_over_rate(tmp_path: Path) -> None:
     assert log.gyro.timing.rate_from == "timestamps"
     assert log.warnings == ()
     log = read_log(path, ReadOptions(rate_hz=400.0))
-    assert log.warnings == ("--rate 400 Hz ignored: the time column 't' gives 100 Hz",)
+    (ignored,) = log.warnings
+    assert ignored.code == "options.rate_hz_ignored" and ignored.fields["column"] == "t"
+    assert str(ignored) == "rate_hz=400.0 Hz ignored: the time column 't' gives 100 Hz"
+    assert ignored.render(flag_names()) == "--rate 400 Hz ignored: the time column 't' gives 100 Hz"
 
 
 # --- bad input -----------------------------------------------------------------------------
@@ -136,7 +141,14 @@ def test_nan_inf_and_empty_samples_are_dropped_as_gaps(
     assert log.gyro is not None
     assert log.gyro.data.shape == (8, 3)
     np.testing.assert_array_equal(log.gyro.time_s, [0, 0.1, 0.2, 0.4, 0.5, 0.6, 0.8, 0.9])
-    text = " ".join(log.warnings)
+    (dropped,) = log.warnings
+    assert dropped.code == "rows.not_finite"
+    assert (dropped.fields["count"], dropped.fields["row"], dropped.fields["column"]) == (
+        2,
+        4,
+        "gy",
+    )
+    text = str(dropped)
     assert word in text
     assert "dropped 2 row(s) with" in text and "first at data row 4 (column 'gy')" in text
     # a single missing sample is a period of 2: not a gap at GAP_FACTOR 3, but counted
@@ -166,9 +178,10 @@ def test_a_log_of_nan_is_refused(tmp_path: Path) -> None:
 
 def test_no_time_and_no_rate(tmp_path: Path) -> None:
     path = write_csv(tmp_path / "log.csv", ["gx", "gy", "gz"], np.ones((5, 3)))
-    with pytest.raises(LogError, match=r"no time column.*--rate HZ") as info:
+    with pytest.raises(LogError, match=r"no time column.*time_column=NAME, or rate_hz=HZ") as info:
         read_log(path)
     assert str(path) in message(info)
+    assert "pass --time-column NAME, or --rate HZ if" in info.value.render(flag_names())
 
 
 @pytest.mark.parametrize("stamps", [[5.0] * 5, [5.0]])

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from imuchar.cli.names import flag_names
 from imuchar.errors import InputError, LogError
 from imuchar.io.timing import (
     analyse_time,
@@ -17,6 +18,7 @@ from imuchar.io.timing import (
     timing_warnings,
     uniform_time,
 )
+from imuchar.notices import Option, say
 
 RATE_HZ = 100.0
 
@@ -52,9 +54,9 @@ def test_out_of_order_stamps_are_counted_and_sorted() -> None:
     np.testing.assert_array_equal(t, before)  # the input is not modified
     assert a.reordered
     np.testing.assert_array_equal(a.take(np.arange(7)), [0, 2, 1, 3, 5, 4, 6])
-    assert timing_warnings(a.timing) == (
-        "sorted the samples by time: 2 time stamps went back in time",
-    )
+    (sorted_,) = timing_warnings(a.timing)
+    assert (sorted_.code, sorted_.fields["count"]) == ("time.sorted", 2)
+    assert str(sorted_) == "sorted the samples by time: 2 time stamps went back in time"
 
 
 def test_duplicated_stamps_are_dropped_keeping_the_first() -> None:
@@ -65,9 +67,9 @@ def test_duplicated_stamps_are_dropped_keeping_the_first() -> None:
     assert a.timing.n_samples == 5
     np.testing.assert_array_equal(a.keep, [0, 1, 3, 4, 7])
     np.testing.assert_array_equal(a.time_s, [0.00, 0.01, 0.02, 0.03, 0.04])
-    assert timing_warnings(a.timing) == (
-        "dropped 3 samples that repeated the time stamp before them",
-    )
+    (dropped,) = timing_warnings(a.timing)
+    assert (dropped.code, dropped.fields["count"]) == ("time.duplicates", 3)
+    assert str(dropped) == "dropped 3 samples that repeated the time stamp before them"
 
 
 def test_duplicate_that_is_also_out_of_order() -> None:
@@ -91,7 +93,9 @@ def test_gaps_are_found_with_position_length_and_missing_count() -> None:
     assert gaps[1].missing == 4
     assert a.timing.missing == 14
     assert a.timing.rate_hz == pytest.approx(RATE_HZ)
-    (line,) = timing_warnings(a.timing)
+    (gaps_,) = timing_warnings(a.timing)
+    assert gaps_.code == "time.gaps" and (gaps_.fields["count"], gaps_.fields["missing"]) == (2, 14)
+    line = str(gaps_)
     assert line.startswith("2 gaps in the time stamps, 14 samples missing in total")
     assert "0.11 s (10 samples)" in line
 
@@ -119,10 +123,24 @@ def test_integer_like_input_is_read_as_float_seconds() -> None:
     ],
 )
 def test_time_that_never_advances_is_an_error(stamps: list[float], words: str) -> None:
+    hint = say("pass {option} to use another column", option=Option("time_column", "NAME", True))
     with pytest.raises(LogError, match=r"time never advances in log\.csv column 't'") as info:
-        analyse_time(stamps, label="log.csv column 't'", hint="pass --time-column NAME")
+        analyse_time(stamps, label="log.csv column 't'", hint=hint)
     assert words in str(info.value)
-    assert "--time-column" in str(info.value)
+    assert str(info.value).endswith("; pass time_column=NAME to use another column")
+    assert info.value.render(flag_names()).endswith(
+        "; pass --time-column NAME to use another column"
+    )
+    # a hint's fields are its own, beside the message's (a label that says {option} is text)
+    with pytest.raises(LogError) as info:
+        analyse_time([1.0], label="{option}", hint=say("try {label}", label=Option("time", "log")))
+    assert (
+        str(info.value)
+        == "time never advances in {option}: a single time stamp (1.0); try time='log'"
+    )
+    with pytest.raises(LogError) as info:
+        analyse_time([1.0], label="x", hint="use {braces} as they are")
+    assert str(info.value).endswith("; use {braces} as they are")
 
 
 def test_non_finite_stamps_are_an_error() -> None:
