@@ -399,10 +399,11 @@ def read_container(
     # them: only a topic whose header stamps are all zero needs them, and then the file is
     # read a second time, with them.
     log_times = not (time == "header" and container.skips_log_times)
+    before = len(container.warnings)  # what opening the container and its topics said
     store = _read(container, wanted, time, log_times, progress, parts)
     if not log_times and _needs_log_times(wanted, store):
         del store  # its arrays go before the second read makes its own
-        container.warnings.clear()  # the second read says it all again
+        del container.warnings[before:]  # the second read says again what the first did
         store = _read(container, wanted, time, True, progress, parts)
     return _log(container, wanted, store, time, scales)
 

@@ -267,6 +267,26 @@ def test_sqlite3_bag_with_zero_header_stamps_is_read_again_with_its_log_times(
     np.testing.assert_array_equal(direct.gyro.time_s, log.gyro.time_s)  # type: ignore[union-attr]
 
 
+def test_the_read_again_with_log_times_keeps_what_opening_the_bag_said(tmp_path: Path) -> None:
+    """The second read repeats the warnings of the first read, not those of the bag's folder
+    (no metadata.yaml), which only opening it says."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    rng = np.random.default_rng(10)
+    path = tmp_path / "zero_ros2"
+    with Writer(path, version=8) as writer:
+        conn = writer.add_connection("/imu", "sensor_msgs/msg/Imu", typestore=store)
+        for k in range(3000):
+            t = 1_700_000_000_000_000_000 + k * 4_000_000
+            writer.write(conn, t, _unstamped_imu(store, rng))
+    (path / "metadata.yaml").unlink()
+    log = read_log(path)
+    assert log.source.time_source == "log"
+    assert [w.code for w in log.warnings] == ["damage.metadata_missing", "read.stamps_zero"]
+
+
 def test_sqlite3_batches_without_log_times_hold_the_same_messages(tmp_path: Path) -> None:
     from imuchar.io.ros2 import Ros2BagContainer
 
