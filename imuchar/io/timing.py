@@ -491,7 +491,7 @@ def _regularity_notes(
             k = int(off[0])
             start = round(k * time_s.size / n_blocks)
             when = float(time_s[min(start, time_s.size - 1)] - time_s[0])
-            rates = (1.0 / (first * unit_s), 1.0 / (medians[k] * unit_s))
+            rates = (float(1.0 / (first * unit_s)), float(1.0 / (medians[k] * unit_s)))
             notes.append(
                 notice(
                     "time.rate_changes",
