@@ -31,7 +31,7 @@ from imuchar.io.messages import (
 )
 from imuchar.io.scales import require_scale, require_sensor_unit
 from imuchar.io.timing import TimeAnalysis, analyse_time_ns, timing_warnings
-from imuchar.notices import Message, Notice, Option, notice, render, say
+from imuchar.notices import Message, Notice, Option, notice, say
 from imuchar.records import SENSORS, ImuLog, LogSource, Sensor, SensorSeries
 
 TimeSource = Literal["header", "log"]
@@ -518,9 +518,7 @@ def _log(
         stamps, time_source = _stamps(path, name, store[name], time_source, warnings)
         vectors = [v[: store[name].size] for v in store[name].vectors]
         stamps, vectors = _drop_bad(path, name, stamps, vectors, warnings)
-        # analyse_time_ns takes its hint as text: the options in it are spelled as keywords
-        hint = render(_hint(time, time_source))
-        analysis = analyse_time_ns(stamps, label=f"{path}: {name}", hint=hint)
+        analysis = analyse_time_ns(stamps, label=f"{path}: {name}", hint=_hint(time, time_source))
         warnings.extend(_on_topic(name, line) for line in analysis.notes)
         warnings.extend(_on_topic(name, line) for line in timing_warnings(analysis.timing))
         series.update(_series(w, analysis, vectors, scales))
@@ -620,10 +618,9 @@ def _hint(time: TimeSource, time_source: TimeSource) -> Message:
     return say("try {time} (the sensor's stamps)", time=Option("time", "header"))
 
 
-def _on_topic(topic: str, line: Notice | str) -> Notice:
-    """A warning of the time analysis said of ``topic``: ``/imu: ...``."""
-    if isinstance(line, str):  # the time analysis's notes as text: one code for them all
-        return notice("timing.note", "{topic}: {text}", topic=topic, text=line)
+def _on_topic(topic: str, line: Notice) -> Notice:
+    """A notice of the time analysis (``time.*``) said of ``topic``: ``/imu: ...``, the topic
+    in its ``topic`` field."""
     return Notice("{topic}: " + line.template, {**line.fields, "topic": topic}, line.code,
                   line.channel)  # fmt: skip
 
