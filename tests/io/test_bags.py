@@ -12,7 +12,7 @@ from click.testing import CliRunner
 
 from imuchar.analysis import analyse_log
 from imuchar.cli.main import cli
-from imuchar.errors import InputError
+from imuchar.errors import InputError, LogError
 from imuchar.io import ReadOptions, read_log, write_log
 from imuchar.records import ImuLog, SensorSeries
 from imuchar.simulate import NoiseModel, simulate
@@ -84,6 +84,8 @@ def test_separate_gyro_and_accel_topics_at_different_rates(tmp_path: Path) -> No
     with pytest.raises(InputError, match="geometry_msgs/Vector3Stamped") as info:
         read_log(path)
     assert "pass gyro_topic=NAME and/or accel_topic=NAME" in str(info.value)
+    said = CliRunner().invoke(cli, ["allan", str(path)]).output
+    assert "pass --gyro-topic NAME and/or --accel-topic NAME" in said
     back = read_log(path, ReadOptions(gyro_topic="/gyro", accel_topic="/accel"))
     assert back.gyro is not None and back.accel is not None
     assert back.gyro.timing.rate_hz == pytest.approx(200.0, rel=1e-8)
@@ -238,6 +240,31 @@ def test_nan_messages_are_dropped_as_missing_samples(tmp_path: Path, suffix: str
     assert "dropped 11 messages with NaN or Inf values (the first is message 300)" in text
     gaps = back.gyro.timing.gaps
     assert [g.index for g in gaps] == [300] and gaps[0].missing == 10
+
+
+def test_the_time_hint_names_the_option_as_the_caller_spells_it(tmp_path: Path) -> None:
+    """Stamps that never advance: the library says time='header', the CLI --time header."""
+    from mcap.writer import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    definition, _ = store.generate_msgdef("sensor_msgs/msg/Imu", ros_version=2)
+    rng = np.random.default_rng(11)
+    path = tmp_path / "frozen.mcap"
+    with path.open("wb") as out:
+        writer = Writer(out)
+        writer.start(profile="ros2", library="test")
+        schema = writer.register_schema("sensor_msgs/msg/Imu", "ros2msg", definition.encode())
+        channel = writer.register_channel("/imu", "cdr", schema)
+        for _ in range(100):
+            t = 1_700_000_000_000_000_000  # every receive time the same
+            writer.add_message(channel, log_time=t, data=_unstamped_imu(store, rng), publish_time=t)
+        writer.finish()
+    with pytest.raises(LogError, match="time never advances") as info:
+        read_log(path, ReadOptions(time="log"))
+    assert str(info.value).endswith("; try time='header' (the sensor's stamps)")
+    said = CliRunner().invoke(cli, ["allan", str(path), "--time", "log"]).output
+    assert "; try --time header (the sensor's stamps)" in said
 
 
 def test_sqlite3_bag_with_zero_header_stamps_is_read_again_with_its_log_times(
