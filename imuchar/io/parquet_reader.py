@@ -50,10 +50,12 @@ def read_parquet(
     Returns
     -------
     ImuLog
+        As :func:`.read_csv` returns it (``warnings`` are :class:`~imuchar.notices.Notice`
+        records).
 
     Raises
     ------
-    LogNotFoundError, LogFormatError, LogError, InputError
+    LogNotFoundError, LogFormatError, LogError, OptionError, InputError
         As in :func:`.read_csv`; LogFormatError also for a file that is not valid Parquet.
     """
     import pyarrow as pa
