@@ -20,4 +20,5 @@ class Damage(Exception):
 
 def in_file(path: str, notice: Notice) -> Notice:
     """``notice`` said of the file ``path``: ``path: ...``, the path in its ``file`` field."""
-    return Notice("{file}: " + notice.template, {**notice.fields, "file": path}, notice.code)
+    fields = {**notice.fields, "file": path}
+    return Notice("{file}: " + notice.template, fields, notice.code, notice.channel)
