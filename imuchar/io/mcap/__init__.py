@@ -8,8 +8,8 @@ found in one pass each.  The summary section (Statistics, Chunk Index, Schema an
 records) answers :meth:`McapContainer.topics` without reading the data and lets
 :meth:`McapContainer.batches` skip chunks that hold none of the topics asked for.  Damage (a
 file cut short, a chunk that fails its CRC, a record whose length is absurd) is skipped with a
-one-line warning in :attr:`McapContainer.warnings`, and reading goes on at the next record that
-parses.
+notice (``damage.*``) in :attr:`McapContainer.warnings`, and reading goes on at the next record
+that parses.
 
 Modules: :mod:`~imuchar.io.mcap.records` (opcodes, parsed records, Message records found in a
 buffer, chunk decompression), :mod:`~imuchar.io.mcap.walk` (one pass over the data section, with

@@ -72,9 +72,10 @@ class Ros1BagContainer:
         ``"ros1"``.
     size_bytes : int
         Size of the file (of the bytes it covers, for a part from :meth:`split`).
-    warnings : list of str
-        One line per damage met (a missing or damaged index, a damaged or cut chunk), with the
-        messages or the time span lost.  Filled by :meth:`topics` and :meth:`batches`.
+    warnings : list of Notice
+        One per damage met (a missing or damaged index, a damaged or cut chunk: codes
+        ``damage.*``), with the messages or the time span lost.  Filled by :meth:`topics` and
+        :meth:`batches`.
 
     Raises
     ------
