@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from imuchar.cli.names import warn
+from imuchar.cli.names import text, warn
 
 
 def _mb(n: int) -> str:
@@ -47,7 +47,7 @@ def info(log: str, time_source: str | None) -> None:
         click.echo("  " + "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())
     for t in found.topics:
         if t.problem:
-            click.echo(f"{t.info.topic}: cannot be read: {t.problem}")
+            click.echo(f"{t.info.topic}: cannot be read: {text(t.problem)}")
         if t.timing is None:
             continue
         tm = t.timing

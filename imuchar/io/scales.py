@@ -15,7 +15,7 @@ import math
 import re
 from typing import TYPE_CHECKING, Any
 
-from imuchar.errors import InputError
+from imuchar.errors import OptionError
 from imuchar.notices import Option, say
 from imuchar.records import SI_UNIT, Sensor
 from imuchar.units import DEG, STANDARD_GRAVITY
@@ -135,15 +135,16 @@ def require_sensor_unit(unit: str, sensor: Sensor, label: str) -> float:
 
     Raises
     ------
-    InputError
+    OptionError
         "log.csv: gyro_unit='m/s' is not an angular rate (angle/time) that imuchar reads; pass
         a unit such as rad/s, deg/s..." (``label`` first).
     """
     scale = sensor_unit_scale(unit, sensor)
     if scale is None:
         what, needs = _DIMENSION[sensor]
-        raise InputError(
-            say("{label}: {option} is not {what} ({needs}) that imuchar reads; pass a unit such "
+        raise OptionError(
+            f"{sensor}_unit", unit, f"not {what}", message=say(
+                "{label}: {option} is not {what} ({needs}) that imuchar reads; pass a unit such "
                 "as {examples}", label=label, option=Option(f"{sensor}_unit", unit), what=what,
                 needs=needs, examples=UNIT_EXAMPLES[sensor])
         )  # fmt: skip
@@ -155,7 +156,7 @@ def require_scale(value: Any, sensor: Sensor, label: str) -> float:
 
     Raises
     ------
-    InputError
+    OptionError
         If ``value`` is not one; ``label`` starts the message.
     """
     try:
@@ -163,10 +164,15 @@ def require_scale(value: Any, sensor: Sensor, label: str) -> float:
     except (TypeError, ValueError):
         scale = math.nan
     if isinstance(value, bool) or not math.isfinite(scale) or scale == 0.0:
-        raise InputError(
-            say("{label}: {option} must be a finite number other than 0 (the unit per raw "
-                "count, e.g. 0.00875 for 8.75 mdps/LSB with {unit}), got {value!r}", label=label,
-                option=Option(f"{sensor}_scale"), unit=Option(f"{sensor}_unit", "deg/s"),
-                value=value)
+        example = (
+            "0.00875 for 8.75 mdps/LSB with {unit}" if sensor == "gyro"
+            else "0.061 for 0.061 mg/LSB with {unit}"
+        )  # fmt: skip
+        raise OptionError(
+            f"{sensor}_scale", value, "give a finite number other than 0", message=say(
+                "{label}: {option} must be a finite number other than 0 (the unit per raw "
+                "count, e.g. " + example + "), got {value!r}", label=label,
+                option=Option(f"{sensor}_scale"),
+                unit=Option(f"{sensor}_unit", "deg/s" if sensor == "gyro" else "mg"), value=value)
         )  # fmt: skip
     return scale
