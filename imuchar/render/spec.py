@@ -6,13 +6,8 @@ from collections.abc import Iterable
 
 from imuchar.notices import Option, OptionNames, python_names
 from imuchar.records import SENSORS
-from imuchar.spec.conversions import (
-    DEFAULT_CONVENTION,
-    Figure,
-    WhiteNoiseInput,
-    sensor_figures,
-    white_noise_figures,
-)
+from imuchar.spec.conversions import DEFAULT_CONVENTION, WhiteNoiseInput
+from imuchar.spec.figures import Figure, sensor_figures, white_noise_figures
 from imuchar.spec.model import ImuSpec
 from imuchar.spec.presets import PRESETS
 

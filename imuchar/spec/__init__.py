@@ -7,7 +7,8 @@ with pint), or from the JSON file of ``imuchar allan`` or ``imuchar spec``.
 - ``model``: the records; ``quantities``: text with units to SI (pint); ``presets``;
   ``files``: ``imuchar.spec/1`` and ``imuchar.allan/1`` documents.
 - ``conversions``: every white-noise form (random walk, noise density, PSD one- and
-  two-sided, per-sample sigma) and every term in every datasheet unit.
+  two-sided, per-sample sigma) and every term in every datasheet unit; ``figures``: a spec's
+  terms as those figures.
 - ``datasheet``: a spec from datasheet figures over a preset or a file.  Their renderings
   (text, the Kalibr ``imu.yaml``) are in :mod:`imuchar.render`.
 """

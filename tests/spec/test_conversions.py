@@ -35,11 +35,10 @@ from imuchar.spec.conversions import (
     n_from_psd,
     psd_from_n,
     read_white_noise,
-    sensor_figures,
-    white_noise_figures,
     white_noise_n,
     white_noise_value,
 )
+from imuchar.spec.figures import sensor_figures, white_noise_figures
 from imuchar.spec.model import SensorSpec
 
 RAD = math.pi / 180.0  # 1 deg in rad
