@@ -2,205 +2,27 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any
 
 import click
 
-from imuchar.cli.options import DURATION, parse_duration
+from imuchar.cli.options import DURATION
+from imuchar.cli.simulate_options import (
+    ColonNumbers,
+    DurationList,
+    departure_options,
+    sensor_options,
+)
 from imuchar.errors import InputError, OutputError
-from imuchar.units import DATASHEET, DEG, HOUR, SI_LABEL, SQRT_HOUR, STANDARD_GRAVITY, TERM_TITLES
-
-F = TypeVar("F", bound=Callable[..., Any])
 
 if TYPE_CHECKING:
-    from imuchar.simulate import Departures, Move, NoiseModel, TemperatureProfile
-
-    _NumbersParamType = click.ParamType[tuple[float, ...]]  # generic from click 8.2
-else:
-    _NumbersParamType = click.ParamType
-
-TRUTH_SCHEMA = "imuchar.truth/1"
-
-# The defaults: a plausible consumer MEMS IMU, the same values as imuchar.simulate's
-# CONSUMER_GYRO and CONSUMER_ACCEL (kept here so that --help does not import numpy; a test
-# checks that they agree).
-DEFAULTS: dict[str, dict[str, float]] = {
-    "gyro": {
-        "Q": 0.0,
-        "N": 0.3 * DEG / SQRT_HOUR,
-        "B": 10.0 * DEG / HOUR,
-        "K": 50.0 * DEG / HOUR / SQRT_HOUR,
-        "R": 0.0,
-    },
-    "accel": {
-        "Q": 0.0,
-        "N": 0.05 / SQRT_HOUR,
-        "B": 50e-6 * STANDARD_GRAVITY,
-        "K": 4e-6 * STANDARD_GRAVITY,
-        "R": 0.0,
-    },
-}
-DEFAULT_BIAS: dict[str, tuple[float, float, float]] = {
-    "gyro": (0.004, -0.006, 0.002),
-    "accel": (0.05, -0.08, 0.03),
-}
+    from imuchar.simulate import Departures, NoiseModel
 
 _FORMAT_BY_SUFFIX = {
     ".csv": "csv", ".parquet": "parquet", ".pq": "parquet", ".mcap": "mcap", ".bag": "bag",
 }  # fmt: skip
 _MESSAGE_FORMAT = {"mcap": "mcap", "bag": "ros1", "ros2": "ros2"}
-
-
-def _shown(sensor: str, term: str, value: float) -> str:
-    if value == 0.0:
-        return "0"
-    unit = DATASHEET[sensor][term]
-    return f"{value:.4g} = {unit(value):.3g} {unit.label}"
-
-
-def _sensor_options(sensor: str) -> Callable[[F], F]:
-    """``--<sensor>-q`` ... ``--<sensor>-r`` and ``--<sensor>-bias X Y Z``, SI floats."""
-
-    def decorate(func: F) -> F:
-        options = []
-        for term, value in DEFAULTS[sensor].items():
-            title = TERM_TITLES[sensor][term]
-            if term == "B":
-                title += " (the IEEE coefficient; Allan floor 0.664 B)"
-            options.append(
-                click.option(
-                    f"--{sensor}-{term.lower()}",
-                    f"{sensor}_{term}",
-                    type=float,
-                    default=value,
-                    show_default=_shown(sensor, term, value),
-                    help=f"{sensor} {term}, {title}, {SI_LABEL[sensor][term]}.",
-                )
-            )
-        unit = "rad/s" if sensor == "gyro" else "m/s^2"
-        options.append(
-            click.option(
-                f"--{sensor}-bias",
-                f"{sensor}_bias",
-                type=float,
-                nargs=3,
-                default=DEFAULT_BIAS[sensor],
-                show_default=True,
-                metavar="X Y Z",
-                help=f"{sensor} constant bias, {unit}"
-                + (" (gravity is separate)." if sensor == "accel" else "."),
-            )
-        )
-        for option in reversed(options):
-            func = option(func)
-        return func
-
-    return decorate
-
-
-class ColonNumbers(_NumbersParamType):
-    """A click type for ``A:B[:C]``: numbers (or durations) separated by colons.
-
-    ``kinds`` says what each part is, ``"number"`` (a float) or ``"duration"`` (seconds, as
-    :func:`parse_duration` reads them); the first ``required`` parts must be given.
-    """
-
-    def __init__(self, metavar: str, kinds: tuple[str, ...], required: int) -> None:
-        self.name = metavar
-        self.metavar = metavar
-        self.kinds = kinds
-        self.required = required
-
-    def get_metavar(self, param: click.Parameter, ctx: click.Context | None = None) -> str:
-        return self.metavar
-
-    def convert(
-        self, value: Any, param: click.Parameter | None, ctx: click.Context | None
-    ) -> tuple[float, ...]:
-        if isinstance(value, tuple):
-            return value
-        parts = str(value).split(":")
-        if not self.required <= len(parts) <= len(self.kinds):
-            self.fail(f"{value!r} is not {self.metavar}", param, ctx)
-        result = []
-        for part, kind in zip(parts, self.kinds, strict=False):
-            try:
-                result.append(parse_duration(part) if kind == "duration" else float(part))
-            except (InputError, ValueError):
-                what = "a duration (60, 90s, 5m)" if kind == "duration" else "a number"
-                self.fail(f"{part!r} in {value!r} is not {what}; give {self.metavar}", param, ctx)
-        return tuple(result)
-
-
-class DurationList(_NumbersParamType):
-    """A click type for ``T1,T2,...``: durations (seconds) separated by commas."""
-
-    name = "T1,T2,..."
-
-    def convert(
-        self, value: Any, param: click.Parameter | None, ctx: click.Context | None
-    ) -> tuple[float, ...]:
-        if isinstance(value, tuple):
-            return value
-        try:
-            return tuple(parse_duration(part) for part in str(value).split(","))
-        except InputError as exc:
-            self.fail(str(exc), param, ctx)
-
-
-def _departure_options(sensor: str) -> Callable[[F], F]:
-    """``--<sensor>-tone``, ``-lsb``, ``-gm``, ``-warmup``, ``-tempco``: one sensor's departures."""
-    unit = "rad/s" if sensor == "gyro" else "m/s^2"
-
-    def decorate(func: F) -> F:
-        options = [
-            click.option(
-                f"--{sensor}-tone",
-                f"{sensor}_tone",
-                type=ColonNumbers("HZ:AMPLITUDE[:PHASE]", ("number",) * 3, 2),
-                multiple=True,
-                help=f"{sensor} tone: frequency Hz, peak amplitude {unit} on every axis, phase "
-                "rad (default 0).  Repeatable.",
-            ),
-            click.option(
-                f"--{sensor}-lsb",
-                f"{sensor}_lsb",
-                type=float,
-                default=0.0,
-                show_default=True,
-                help=f"{sensor} output step, {unit}: samples rounded to its multiples.",
-            ),
-            click.option(
-                f"--{sensor}-gm",
-                f"{sensor}_gm",
-                type=ColonNumbers("SIGMA:TAU", ("number", "duration"), 2),
-                multiple=True,
-                help=f"{sensor} Gauss-Markov bias: sd {unit} and correlation time (60, 90s, "
-                "5m).  Repeatable.",
-            ),
-            click.option(
-                f"--{sensor}-warmup",
-                f"{sensor}_warmup",
-                type=ColonNumbers("AMPLITUDE:TAU", ("number", "duration"), 2),
-                help=f"{sensor} warm-up: bias offset {unit} on every axis at the start, "
-                "decaying as exp(-t/TAU) (60, 90s, 5m).",
-            ),
-            click.option(
-                f"--{sensor}-tempco",
-                f"{sensor}_tempco",
-                type=ColonNumbers("LINEAR[:QUADRATIC]", ("number", "number"), 1),
-                help=f"{sensor} bias per degC ({unit}/degC) and per degC^2 from "
-                "--tempco-reference, on every axis; needs --temperature.",
-            ),
-        ]
-        for option in reversed(options):
-            func = option(func)
-        return func
-
-    return decorate
 
 
 def _output_path(path: str, what: str) -> Path:
@@ -254,8 +76,8 @@ def _check_size(out: str, rate_hz: float, duration_s: float, oversample: int = 1
     help="Record length: 3600 (s), 90s, 20m, 2h, 1h30m.",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of all the noise.")
-@_sensor_options("gyro")
-@_sensor_options("accel")
+@sensor_options("gyro")
+@sensor_options("accel")
 @click.option("--no-gravity", is_flag=True, help="Leave out the +9.80665 m/s^2 on accel z.")
 @click.option(
     "--lowpass",
@@ -273,8 +95,8 @@ def _check_size(out: str, rate_hz: float, duration_s: float, oversample: int = 1
     show_default=True,
     help="With --lowpass: simulate at this many times --rate, filter, decimate.",
 )
-@_departure_options("gyro")
-@_departure_options("accel")
+@departure_options("gyro")
+@departure_options("accel")
 @click.option(
     "--temperature",
     "temperature_degc",
@@ -408,9 +230,11 @@ def simulate(
         )
         for sensor in ("gyro", "accel")
     }
-    temperature = _temperature(temperature_degc, temperature_sine, duration_s)
-    moves = _moves(move_at, move_duration_s, move_angle_deg)
-    plan = _Plan(
+    from imuchar.simulate.plan import Plan, temperature_ramp, turns
+
+    temperature = temperature_ramp(temperature_degc, temperature_sine, duration_s)
+    moves = turns(move_at, move_duration_s, move_angle_deg)
+    plan = Plan(
         rate_hz, duration_s, seed, not no_gravity, _models(terms), departures, temperature, moves
     )
     n_samples = plan.write(target, table_format, write_options, truth_target)
@@ -500,68 +324,6 @@ def _models(options: dict[str, Any]) -> dict[str, NoiseModel]:
     }
 
 
-@dataclass(frozen=True)
-class _Plan:
-    """What to simulate, the options turned into the library's arguments: rate, Hz; duration,
-    s; the seed; gravity on or off; each sensor's model and departures; the device's
-    temperature and moves."""
-
-    rate_hz: float
-    duration_s: float
-    seed: int
-    gravity: bool
-    models: dict[str, NoiseModel]
-    departures: dict[str, Departures]
-    temperature: TemperatureProfile | None
-    moves: tuple[Move, ...]
-
-    def write(
-        self, target: Path, table_format: str, write_options: dict[str, Any], truth_target: Path
-    ) -> int:
-        """Simulate, write the log to ``target`` and the truth to ``truth_target`` (JSON,
-        :data:`TRUTH_SCHEMA`); the number of samples written."""
-        import json
-
-        from imuchar.io import write_log
-        from imuchar.io.atomic import atomic_output
-        from imuchar.simulate import simulate as simulate_log
-        from imuchar.simulate import truth
-
-        log = simulate_log(
-            self.rate_hz,
-            self.duration_s,
-            gyro=self.models["gyro"],
-            accel=self.models["accel"],
-            gravity=self.gravity,
-            seed=self.seed,
-            gyro_departures=self.departures["gyro"],
-            accel_departures=self.departures["accel"],
-            temperature=self.temperature,
-            moves=self.moves,
-        )
-        write_log(log, target, format=table_format, **write_options)  # type: ignore[arg-type]
-
-        n_samples = log.sensors[0].timing.n_samples
-        record = {
-            "schema": TRUTH_SCHEMA,
-            "rate_hz": self.rate_hz,
-            "duration_s": n_samples / self.rate_hz,
-            "seed": self.seed,
-            "gravity_m_s2": STANDARD_GRAVITY if self.gravity else 0.0,
-            **truth(
-                self.models["gyro"],
-                self.models["accel"],
-                gyro_departures=self.departures["gyro"],
-                accel_departures=self.departures["accel"],
-                temperature=self.temperature,
-                moves=self.moves,
-            ),
-        }
-        with atomic_output(truth_target) as tmp:
-            tmp.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
-        return n_samples
-
-
 def _departures(
     sensor: str,
     options: dict[str, Any],
@@ -584,35 +346,4 @@ def _departures(
         thermal=None
         if tempco is None
         else ThermalBias(tempco[0], tempco[1] if len(tempco) > 1 else 0.0, reference_degc),
-    )
-
-
-def _temperature(
-    degc: tuple[float, ...] | None, sine: tuple[float, ...] | None, duration_s: float
-) -> TemperatureProfile | None:
-    """``--temperature FROM[:TO]`` (a ramp over the record) and ``--temperature-sine``."""
-    from imuchar.simulate import TemperatureProfile
-
-    if degc is None:
-        return None
-    knots = ((0.0, degc[0]),) if len(degc) == 1 else ((0.0, degc[0]), (duration_s, degc[1]))
-    if sine is None:
-        return TemperatureProfile(knots)
-    return TemperatureProfile(knots, sine_amplitude_degc=sine[0], sine_period_s=sine[1])
-
-
-def _moves(
-    times_s: tuple[float, ...] | None, duration_s: float, angle_deg: float
-) -> tuple[Move, ...]:
-    """``--move-at``: turns of ``angle_deg`` about body x, y, z in turn."""
-    import math
-
-    from imuchar.simulate import Move
-
-    if not times_s:
-        return ()
-    angle = math.radians(angle_deg)
-    axes = ((angle, 0.0, 0.0), (0.0, angle, 0.0), (0.0, 0.0, angle))
-    return tuple(
-        Move(start, duration_s, axes[index % 3]) for index, start in enumerate(sorted(times_s))
     )

@@ -9,7 +9,8 @@ beside a generated file.
 - :mod:`imuchar.simulate.noise`: the IEEE model and the draws of its terms;
 - :mod:`imuchar.simulate.departures`: the departures' parameters;
 - :mod:`imuchar.simulate.effects`: the departures applied to one sensor;
-- :mod:`imuchar.simulate.core`: :func:`simulate` and :func:`truth`.
+- :mod:`imuchar.simulate.core`: :func:`simulate` and :func:`truth`;
+- :mod:`imuchar.simulate.plan`: a simulation written to a log file and its truth file.
 """
 
 from __future__ import annotations

@@ -13,9 +13,10 @@ from click.testing import CliRunner, Result
 
 from imuchar.cli.main import cli
 from imuchar.cli.options import DURATION, parse_duration
-from imuchar.cli.simulate import DEFAULT_BIAS, DEFAULTS, TRUTH_SCHEMA
+from imuchar.cli.simulate_options import DEFAULT_BIAS, DEFAULTS
 from imuchar.errors import InputError
 from imuchar.simulate import CONSUMER_ACCEL, CONSUMER_GYRO
+from imuchar.simulate.plan import TRUTH_SCHEMA
 from imuchar.units import STANDARD_GRAVITY
 
 COLUMNS = ["t", "gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"]
