@@ -9,6 +9,7 @@ gravity here (``g_0``, 9.80665 m/s^2).
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
@@ -147,19 +148,44 @@ def starts_with_number(text: str) -> bool:
     return _LEADING_NUMBER.match(text) is not None
 
 
+#: The longest text read as a quantity: a datasheet figure is a few tens of characters, and
+#: a bound keeps pint's parser (whose time grows with the text) from being given a megabyte.
+MAX_QUANTITY_CHARS = 200
+#: The largest power a unit may carry (``(deg/h)^2``, ``h^0.5``; a power of 1e308 is not one).
+MAX_UNIT_POWER = 8.0
+_NUMBER = re.compile(r"\s*([-+]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][-+]?\d+)?)\s*")
+_POWER = re.compile(r"\*\*\s*(\(?\s*[-+]?(?:\d+(?:\.\d*)?|\.\d+)\s*\)?)")
+_EXAMPLE = "write a number and a unit, e.g. '0.2 deg/sqrt(h)'"
+
+
 def _quantity(text: str) -> pint.Quantity[Any]:
-    if not starts_with_number(text):
+    """A number and a unit: the number read by :func:`float`, the unit by pint, whose powers
+    must be small numbers (pint never evaluates the text as an expression of numbers)."""
+    if len(text) > MAX_QUANTITY_CHARS:
         raise InputError(
-            f"{text!r} has no number; write a number and a unit, e.g. '0.2 deg/sqrt(h)'"
+            f"a quantity of {len(text):,} characters ({text[:40]!r}...) is not one; "
+            f"{_EXAMPLE} (at most {MAX_QUANTITY_CHARS} characters)"
+        )
+    number = _NUMBER.match(text)
+    if number is None:
+        raise InputError(f"{text!r} has no number; {_EXAMPLE}")
+    magnitude = float(number.group(1))
+    if not math.isfinite(magnitude):
+        raise InputError(f"{text!r}: the number is too large to represent; {_EXAMPLE}")
+    unit = normalise(text[number.end() :])
+    powers = [float(p.strip("() ")) for p in _POWER.findall(unit)]
+    bare = _POWER.sub("", unit).replace("g_0", "g")
+    if any(abs(p) > MAX_UNIT_POWER for p in powers) or re.search(r"[0-9]", bare):
+        raise InputError(
+            f"cannot read {text!r} as a quantity (a unit's powers are small numbers such as "
+            f"^2 or sqrt(); no other numbers or arithmetic); {_EXAMPLE}"
         )
     ureg = registry()
     try:
-        q: pint.Quantity[Any] = ureg.Quantity(normalise(text))
+        units = ureg.parse_units(unit) if unit else ureg.dimensionless
+        q: pint.Quantity[Any] = ureg.Quantity(magnitude, units)
     except Exception as exc:  # pint raises many kinds (undefined unit, syntax, tokenize)
-        raise InputError(
-            f"cannot read {text!r} as a quantity ({exc}); write a number and a unit, "
-            "e.g. '0.2 deg/sqrt(h)'"
-        ) from exc
+        raise InputError(f"cannot read {text!r} as a quantity ({exc}); {_EXAMPLE}") from exc
     return q
 
 
