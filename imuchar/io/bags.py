@@ -18,7 +18,8 @@ from imuchar.io.memory import check_memory
 from imuchar.io.messages import VECTOR3_STAMPED, Container, Parts, ProgressFactory
 from imuchar.io.options import TimeSource
 from imuchar.io.scales import require_scale, require_sensor_unit
-from imuchar.io.timing import TimeAnalysis, analyse_time_ns, timing_warnings
+from imuchar.io.timing import TimeAnalysis, analyse_time_ns
+from imuchar.io.timing_notices import timing_warnings
 from imuchar.io.topics import Wanted, choose_topics
 from imuchar.notices import Message, Notice, Option, notice, say
 from imuchar.records import SENSORS, ImuLog, LogSource, Sensor, SensorSeries

@@ -31,9 +31,9 @@ from imuchar.io.timing import (
     analyse_own_time,
     analyse_time,
     analyse_time_ns,
-    timing_warnings,
     uniform_time,
 )
+from imuchar.io.timing_notices import timing_warnings
 from imuchar.notices import Notice, Option, notice, say
 from imuchar.records import AXES, ImuLog, LogSource, Sensor, SensorSeries
 

@@ -1,4 +1,4 @@
-"""Tests of imuchar.io.timing: sorting, duplicates, gaps and the nominal rate."""
+"""Tests of imuchar.io.timing (and its notices): sorting, duplicates, gaps and the nominal rate."""
 
 from __future__ import annotations
 
@@ -15,9 +15,9 @@ from imuchar.io.timing import (
     analyse_time,
     analyse_time_ns,
     ns_to_s,
-    timing_warnings,
     uniform_time,
 )
+from imuchar.io.timing_notices import timing_warnings
 from imuchar.notices import Option, say
 
 RATE_HZ = 100.0
