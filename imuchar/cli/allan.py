@@ -22,7 +22,8 @@ from imuchar.notices import prefixed
 
 if TYPE_CHECKING:  # numpy stays out of `imuchar --help`
     from imuchar.allan.taus import TauSpec
-    from imuchar.analysis import AnalysisOptions
+    from imuchar.analysis import AnalysisOptions, LogAnalysis
+    from imuchar.records import ImuLog
 
 
 def parse_taus(text: str) -> TauSpec:
@@ -221,7 +222,22 @@ def allan(
             )
         _many(paths, options, reader, jobs, out_dir, json_path, csv_path, plot_path)
         return
-    log = paths[0]
+    _one(paths[0], options, reader, jobs, json_path, csv_path, plot_path, kalibr_path, rostopic)
+
+
+def _one(
+    log: str,
+    options: AnalysisOptions,
+    reader: dict[str, Any],
+    jobs: int | None,
+    json_path: str | None,
+    csv_path: str | None,
+    plot_path: str | None,
+    kalibr_path: str | None,
+    rostopic: str,
+) -> None:
+    """One log: read and analysed (``jobs`` processes, default one per CPU), its table printed,
+    its warnings on stderr, and the files asked for written (checked writable first)."""
     from imuchar.app.read import read_log
 
     for path in (json_path, csv_path, kalibr_path):
@@ -230,14 +246,7 @@ def allan(
     processes = jobs or cpus()
     data = read_log(log, read_options(reader), processes=processes, progress=True)
 
-    from imuchar.app.channels import analyse_log
-    from imuchar.render.allan import (
-        curves_csv,
-        format_table,
-        kalibr_bounds,
-        kalibr_yaml,
-        to_json_text,
-    )
+    from imuchar.render.allan import format_table
 
     if kalibr_path:
         missing = [s for s in ("gyro", "accel") if getattr(data, s) is None]
@@ -246,8 +255,27 @@ def allan(
                 f"cannot write {kalibr_path}: {log} has no {missing[0]} samples, and Kalibr's "
                 "imu.yaml needs both sensors; leave out --kalibr"
             )
+    analysis = _analyse(log, data, options, processes)
+    texts = _texts(analysis, json_path, csv_path, kalibr_path, rostopic)
+    for warning in analysis.warnings:
+        warn(warning)
+    click.echo(format_table(analysis), nl=False)
+
+    def figure() -> Any:
+        from imuchar.plot.allan import allan_figure
+
+        return allan_figure(analysis)
+
+    write_outputs(texts, plot_path, figure)
+
+
+def _analyse(log: str, data: ImuLog, options: AnalysisOptions, processes: int) -> LogAnalysis:
+    """The analysis of ``data``, read from ``log``; the library's errors, which do not name the
+    log, raised again with its name in front (a record too short told to record for longer)."""
+    from imuchar.app.channels import analyse_log
+
     try:
-        analysis = analyse_log(data, options, processes=processes)
+        return analyse_log(data, options, processes=processes)
     except RecordTooShortError as exc:  # the library's message does not name the log
         raise RecordTooShortError(
             f"{log}: {exc}; an analysis needs a log of many samples (minutes of them): record "
@@ -257,6 +285,19 @@ def allan(
         if str(exc).startswith(str(log)):
             raise
         raise InputError(prefixed(str(log), exc.message)) from exc
+
+
+def _texts(
+    analysis: LogAnalysis,
+    json_path: str | None,
+    csv_path: str | None,
+    kalibr_path: str | None,
+    rostopic: str,
+) -> dict[str, str]:
+    """The text of each file asked for, by path: the Kalibr ``imu.yaml`` (a warning on stderr
+    for each of its terms that is only an upper bound), the JSON, the curves' CSV."""
+    from imuchar.render.allan import curves_csv, kalibr_bounds, kalibr_yaml, to_json_text
+
     texts: dict[str, str] = {}
     if kalibr_path:
         texts[kalibr_path] = kalibr_yaml(analysis, rostopic)
@@ -270,16 +311,7 @@ def allan(
         texts[json_path] = to_json_text(analysis, flag_names())
     if csv_path:
         texts[csv_path] = curves_csv(analysis)
-    for warning in analysis.warnings:
-        warn(warning)
-    click.echo(format_table(analysis), nl=False)
-
-    def figure() -> Any:
-        from imuchar.plot.allan import allan_figure
-
-        return allan_figure(analysis)
-
-    write_outputs(texts, plot_path, figure)
+    return texts
 
 
 def _many(
