@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
@@ -12,6 +12,10 @@ from imuchar.cli.options import DURATION, QuantityType, check_output, write_outp
 from imuchar.cli.psd import echo_spectra, spectra_of, spectrum_options
 from imuchar.cli.reader_options import reader_options
 from imuchar.errors import InputError
+
+if TYPE_CHECKING:  # the spec modules are imported where they are used
+    from imuchar.spec.conversions import WhiteNoiseInput
+    from imuchar.spec.model import ImuSpec
 
 # (option, sensor, datasheet term, help): the figures of a datasheet, each a number and a unit.
 FIGURES: tuple[tuple[str, str, str, str], ...] = (
@@ -32,14 +36,6 @@ FIGURES: tuple[tuple[str, str, str, str], ...] = (
     ("--accel-ramp", "accel", "R", "Accelerometer ramp R: '1e-3 m/s/h^2'."),
     ("--accel-bias", "accel", "bias", "Accelerometer constant bias: '5 mg'."),
 )  # fmt: skip
-
-
-def _exists(path: str) -> bool:
-    """Whether ``path`` names something (a name too long for the file system names nothing)."""
-    try:
-        return Path(path).exists()
-    except (OSError, ValueError):
-        return False
 
 
 def _dest(option: str) -> str:
@@ -115,7 +111,7 @@ def spec(
     for path in (json_path, kalibr_path):
         check_output(path)
     given = [o for o, v in figures.items() if v is not None]
-    if from_psd is not None and _exists(from_psd):
+    if from_psd is not None and Path(from_psd).exists():
         extra = given + [
             name for name, value in (
                 ("SPEC_FILE", spec_file), ("--preset", preset), ("--json", json_path),
@@ -162,13 +158,14 @@ def _spec(
     kalibr_path: str | None,
     rostopic: str,
 ) -> None:
-    from imuchar.render.kalibr import spec_kalibr_yaml
+    """What ``imuchar spec`` shows without a log: the white-noise figure of ``--from-psd`` in
+    every form, then the spec (SPEC_FILE or ``--preset``, with the datasheet ``figures`` over
+    it) in every unit, and the files asked for; a usage error for options that do not go
+    together."""
     from imuchar.render.spec import format_spec, format_white_noise
-    from imuchar.spec.conversions import read_white_noise
     from imuchar.spec.datasheet import merge_spec, parse_datasheet
-    from imuchar.spec.files import load_spec, spec_to_json_text
+    from imuchar.spec.files import load_spec
     from imuchar.spec.presets import get_preset
-    from imuchar.spec.quantities import starts_with_number
 
     if spec_file is not None and preset is not None:
         raise click.UsageError(f"give SPEC_FILE ({spec_file}) or --preset {preset}, not both")
@@ -182,17 +179,7 @@ def _spec(
     values = parse_datasheet(texts, names)  # type: ignore[arg-type]
     white = None
     if from_psd is not None:
-        convention = None if one_sided is None else "one-sided" if one_sided else "two-sided"
-        try:
-            white = read_white_noise(from_psd, convention)  # type: ignore[arg-type]
-        except InputError as exc:
-            if not starts_with_number(from_psd):
-                raise click.BadParameter(
-                    f"{from_psd}: no such log file, and not a figure such as "
-                    "'0.0144 (deg/h)^2/Hz' or '25 ug/sqrt(Hz)'",
-                    param_hint="--from-psd",
-                ) from exc
-            raise click.BadParameter(text(exc.message), param_hint="--from-psd") from exc
+        white = _read_from_psd(from_psd, one_sided)
         if (white.sensor, "N") in values:
             option = "--" + names[(white.sensor, "N")].replace("_", "-")
             raise click.UsageError(
@@ -216,6 +203,40 @@ def _spec(
             "imuchar: warning: --over: no bias instability to turn into a bias random walk",
             err=True,
         )
+    texts_out = _spec_texts(result, json_path, kalibr_path, rostopic)
+    if white is not None:
+        click.echo("")
+    click.echo(format_spec(result, over_s, flag_names()), nl=False)
+    write_outputs(texts_out)
+
+
+def _read_from_psd(from_psd: str, one_sided: bool | None) -> WhiteNoiseInput:
+    """``--from-psd`` read as a white-noise figure (``--one-sided``/``--two-sided`` saying how,
+    else two-sided); a text that is not one is a usage error naming the option."""
+    from imuchar.spec.conversions import read_white_noise
+    from imuchar.spec.quantities import starts_with_number
+
+    convention = None if one_sided is None else "one-sided" if one_sided else "two-sided"
+    try:
+        return read_white_noise(from_psd, convention)  # type: ignore[arg-type]
+    except InputError as exc:
+        if not starts_with_number(from_psd):
+            raise click.BadParameter(
+                f"{from_psd}: no such log file, and not a figure such as "
+                "'0.0144 (deg/h)^2/Hz' or '25 ug/sqrt(Hz)'",
+                param_hint="--from-psd",
+            ) from exc
+        raise click.BadParameter(text(exc.message), param_hint="--from-psd") from exc
+
+
+def _spec_texts(
+    result: ImuSpec, json_path: str | None, kalibr_path: str | None, rostopic: str
+) -> dict[str, str]:
+    """The text of each file asked for, by path: the Kalibr ``imu.yaml`` (a warning on stderr
+    for each of its terms that is only an upper bound) and the spec JSON."""
+    from imuchar.render.kalibr import spec_kalibr_yaml
+    from imuchar.spec.files import spec_to_json_text
+
     texts_out: dict[str, str] = {}
     if kalibr_path:
         texts_out[kalibr_path] = spec_kalibr_yaml(result, rostopic)
@@ -228,7 +249,4 @@ def _spec(
                 )
     if json_path:
         texts_out[json_path] = spec_to_json_text(result)
-    if white is not None:
-        click.echo("")
-    click.echo(format_spec(result, over_s, flag_names()), nl=False)
-    write_outputs(texts_out)
+    return texts_out
