@@ -253,29 +253,55 @@ def sources_from_spec(
             if term != "B":
                 sources.append(ErrorSource(name, sensor, _PROCESS[term], value))
                 continue
-            floor = part.floor
-            assert floor is not None  # B is set
-            tau, origin = _floor_tau(spec, sensor, floor_tau_s, horizon_s)
-            q = floor / GM_ADEV_PEAK
-            time_s = tau / GM_PEAK_TAU
-            sources.append(ErrorSource(name, sensor, "markov", q, time_s, floor))
-            measured = part.allan_floor
-            beside = "" if measured is None else (
-                f" (the measured floor is {_describe(sensor, 'B', measured)}; 0.664 B is the "
-                "fitted flicker part of it)"
-            )  # fmt: skip
-            said = (
-                f"{sensor} B: Gauss-Markov, T = {time_s:.3g} s, sigma {_describe(sensor, 'B', q)}"
-                f"; its Allan deviation peaks at 0.664 B = {_describe(sensor, 'B', floor)} "
-                f"at tau = {tau:.3g} s ("
-            )
-            notes.append(
-                say("{said}{origin}){beside}; it starts at zero", said=said, origin=origin,
-                    beside=beside)
-            )  # fmt: skip
+            source, note = _markov(spec, sensor, name, floor_tau_s, horizon_s)
+            sources.append(source)
+            notes.append(note)
         for term in _NOT_PROPAGATED:
             if _positive(part.value(term)) is not None:
                 ignored.append(f"{sensor} {term}")
+    notes += _left_notes(spec, left_out, include_bounds, ignored)
+    return SourceSet(tuple(sources), tuple(notes), tuple(left_out))
+
+
+def _markov(
+    spec: ImuSpec,
+    sensor: Sensor,
+    name: SourceName,
+    floor_tau_s: Mapping[Sensor, float] | None,
+    horizon_s: float,
+) -> tuple[ErrorSource, Message]:
+    """The B of ``sensor`` (set in ``spec``) as the Gauss-Markov source ``name`` whose Allan
+    deviation peaks at the floor 0.664 B at the floor tau (:func:`_floor_tau`), and the note
+    that says so."""
+    part = spec.sensor(sensor)
+    floor = part.floor
+    assert floor is not None  # B is set
+    tau, origin = _floor_tau(spec, sensor, floor_tau_s, horizon_s)
+    q = floor / GM_ADEV_PEAK
+    time_s = tau / GM_PEAK_TAU
+    source = ErrorSource(name, sensor, "markov", q, time_s, floor)
+    measured = part.allan_floor
+    beside = "" if measured is None else (
+        f" (the measured floor is {_describe(sensor, 'B', measured)}; 0.664 B is the "
+        "fitted flicker part of it)"
+    )  # fmt: skip
+    said = (
+        f"{sensor} B: Gauss-Markov, T = {time_s:.3g} s, sigma {_describe(sensor, 'B', q)}"
+        f"; its Allan deviation peaks at 0.664 B = {_describe(sensor, 'B', floor)} "
+        f"at tau = {tau:.3g} s ("
+    )
+    note = say("{said}{origin}){beside}; it starts at zero", said=said, origin=origin,
+               beside=beside)  # fmt: skip
+    return source, note
+
+
+def _left_notes(
+    spec: ImuSpec, left_out: list[str], include_bounds: bool, ignored: list[str]
+) -> list[Message]:
+    """The notes on the terms not drawn as they are: the upper bounds ``left_out`` (or, with
+    ``include_bounds``, those included at their bounds) and the terms not propagated,
+    ``ignored``."""
+    notes: list[Message] = []
     if left_out:
         notes.append(
             say("left out, as upper bounds only (not resolved): {terms}; pass {option} to "
@@ -292,7 +318,7 @@ def sources_from_spec(
                 "ramp has no sign in a spec)"
             )
         )
-    return SourceSet(tuple(sources), tuple(notes), tuple(left_out))
+    return notes
 
 
 def tilt_note(tilt_rad: float, gravity_m_s2: float) -> str:
