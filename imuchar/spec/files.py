@@ -106,51 +106,8 @@ def _from_allan(path: str, doc: dict[str, Any]) -> ImuSpec:
     notes: list[str] = []
     for sensor in SENSORS:
         mine = [c for c in channels if c.get("sensor") == sensor]
-        terms: dict[str, float | None] = {}
-        bounded: set[str] = set()
-        origins: list[tuple[str, str]] = []
-        for term in ("Q", "N", "B", "K", "R"):
-            where = f"{sensor} {term}"
-            fitted = [
-                (v, str(c.get("name", sensor))) for c in mine
-                if (v := _value(path, where, (c.get("terms") or {}).get(term))) is not None
-            ]  # fmt: skip
-            if not fitted:
-                fitted = [
-                    (b, str(c.get("name", sensor))) for c in mine
-                    if (b := _value(path, where, _bound(c, term))) is not None
-                ]  # fmt: skip
-                if fitted:
-                    bounded.add(term)
-            if fitted:
-                value, name = max(fitted, key=lambda f: f[0])
-                terms[term] = value
-                origins.append((term, name))
-            else:
-                terms[term] = None
-        # The measured floor and its tau, of the axis B came from (the worst), as the drift
-        # takes B from that axis: the floor of another axis would not match its B.
-        b_axis = dict(origins).get("B")
-        floor_tau = floor = None
-        if b_axis is not None and "B" not in bounded:
-            chosen: dict[str, Any] = next((c for c in mine if str(c.get("name")) == b_axis), {})
-            measured = chosen.get("terms") or {}
-            floor_tau = _value(path, f"{b_axis} floor_tau_s", measured.get("floor_tau_s"))
-            floor = _value(path, f"{b_axis} floor", measured.get("floor"))
-            if floor is not None:
-                origins.append(("floor", b_axis))
-        try:
-            sensors[sensor] = SensorSpec(
-                sensor, upper_bounds=frozenset(bounded), origins=tuple(origins),
-                floor_tau_s=floor_tau, allan_floor=floor, **terms,
-            )  # fmt: skip
-        except InputError as exc:
-            raise InputError(f"{path}: {exc}") from exc
-        if bounded:
-            notes.append(f"{sensor} {', '.join(sorted(bounded))}: upper bounds (not resolved)")
-        if 0 < len(mine) < 3:
-            names = ", ".join(str(c.get("name", sensor)) for c in mine)
-            notes.append(f"{sensor}: only {names} measured; the spec takes it for every axis")
+        sensors[sensor], said = _allan_sensor(path, sensor, mine)
+        notes += said
     source = doc.get("source") or {}
     rate = source.get("rate_hz") if isinstance(source, dict) else None
     try:
@@ -161,6 +118,71 @@ def _from_allan(path: str, doc: dict[str, Any]) -> ImuSpec:
         )  # fmt: skip
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from exc
+
+
+def _allan_sensor(
+    path: str, sensor: Sensor, mine: list[dict[str, Any]]
+) -> tuple[SensorSpec, list[str]]:
+    """The spec of ``sensor`` from its channels ``mine`` of an ``imuchar.allan/1`` document
+    (:func:`_worst`, with the floor measured on the axis B came from), and the notes on it
+    (its upper bounds, the axes measured when not all three were)."""
+    terms, bounded, origins = _worst(path, sensor, mine)
+    # The measured floor and its tau, of the axis B came from (the worst), as the drift
+    # takes B from that axis: the floor of another axis would not match its B.
+    b_axis = dict(origins).get("B")
+    floor_tau = floor = None
+    if b_axis is not None and "B" not in bounded:
+        chosen: dict[str, Any] = next((c for c in mine if str(c.get("name")) == b_axis), {})
+        measured = chosen.get("terms") or {}
+        floor_tau = _value(path, f"{b_axis} floor_tau_s", measured.get("floor_tau_s"))
+        floor = _value(path, f"{b_axis} floor", measured.get("floor"))
+        if floor is not None:
+            origins.append(("floor", b_axis))
+    try:
+        spec = SensorSpec(
+            sensor, upper_bounds=frozenset(bounded), origins=tuple(origins),
+            floor_tau_s=floor_tau, allan_floor=floor, **terms,
+        )  # fmt: skip
+    except InputError as exc:
+        raise InputError(f"{path}: {exc}") from exc
+    notes: list[str] = []
+    if bounded:
+        notes.append(f"{sensor} {', '.join(sorted(bounded))}: upper bounds (not resolved)")
+    if 0 < len(mine) < 3:
+        names = ", ".join(str(c.get("name", sensor)) for c in mine)
+        notes.append(f"{sensor}: only {names} measured; the spec takes it for every axis")
+    return spec, notes
+
+
+def _worst(
+    path: str, sensor: Sensor, mine: list[dict[str, Any]]
+) -> tuple[dict[str, float | None], set[str], list[tuple[str, str]]]:
+    """Each of Q, N, B, K, R of ``sensor`` on its worst axis among ``mine``: the largest fitted
+    value, else the largest upper bound (the term then in the set of bounds), else ``None``;
+    and the (term, axis name) each came from."""
+    terms: dict[str, float | None] = {}
+    bounded: set[str] = set()
+    origins: list[tuple[str, str]] = []
+    for term in ("Q", "N", "B", "K", "R"):
+        where = f"{sensor} {term}"
+        fitted = [
+            (v, str(c.get("name", sensor))) for c in mine
+            if (v := _value(path, where, (c.get("terms") or {}).get(term))) is not None
+        ]  # fmt: skip
+        if not fitted:
+            fitted = [
+                (b, str(c.get("name", sensor))) for c in mine
+                if (b := _value(path, where, _bound(c, term))) is not None
+            ]  # fmt: skip
+            if fitted:
+                bounded.add(term)
+        if fitted:
+            value, name = max(fitted, key=lambda f: f[0])
+            terms[term] = value
+            origins.append((term, name))
+        else:
+            terms[term] = None
+    return terms, bounded, origins
 
 
 def _bound(channel: dict[str, Any], term: str) -> Any:
