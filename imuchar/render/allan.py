@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from imuchar.allan.deviation import AllanDeviation
 from imuchar.allan.names import TITLES
 from imuchar.analysis import ChannelAnalysis, LogAnalysis
 from imuchar.errors import InputError
@@ -304,6 +305,17 @@ def _fmt(value: float | None, sigma: float | None, factor: float) -> str:
 
 def format_table(analysis: LogAnalysis) -> str:
     """A human-readable table per channel: datasheet units beside SI, ±1 sigma."""
+    out = _table_head(analysis)
+    ch0 = analysis.channels[0].curve
+    for ch in analysis.channels:
+        out.append("")
+        out += _channel_lines(ch, ch0)
+    return "\n".join(out) + "\n"
+
+
+def _table_head(analysis: LogAnalysis) -> list[str]:
+    """The two lines over the table: the log and its sampling (per sensor where they differ),
+    then the estimator, the taus of the first channel and how the terms were fitted."""
     log = analysis.log
     first = log.sensors[0]
     ch0 = analysis.channels[0].curve
@@ -323,7 +335,7 @@ def format_table(analysis: LogAnalysis) -> str:
             for s in log.sensors
         )
     )
-    out = [
+    return [
         f"{log.source.path}: {log.source.format}, {sampling}",
         f"{TITLES[analysis.estimator]}, {ch0.tau_s.size} taus "
         f"{ch0.tau_s[0]:.3g}-{ch0.tau_s[-1]:.3g} s; terms by "
@@ -331,51 +343,60 @@ def format_table(analysis: LogAnalysis) -> str:
         + fitted_on
         + " (± 1 sigma)",
     ]
-    for ch in analysis.channels:
-        out.append("")
-        out.append(f"{ch.name}  (mean {ch.mean:.6g} {ch.unit})")
-        r, g = ch.fit.fit_range, ch.fit.goodness
-        if r is not None and (r.source == "user" or r.band_limit_tau_s is not None):
-            why = "as given" if r.source == "user" else "below it a band limit"
-            out[-1] += f", fitted on {r.tau_min_s:.3g}-{r.tau_max_s:.3g} s ({why})"
-        if g is not None and g.misfit:
-            out[-1] += f"  MISFIT: sigmas x{g.sigma_inflation:.2g}"
-        found = _departures_line(ch)
-        if found:
-            out.append(f"  {found}")
-        if ch.curve.tau_s.size != ch0.tau_s.size or ch.curve.rate_hz != ch0.rate_hz:
-            out[-1] += (
-                f", {ch.curve.tau_s.size} taus {ch.curve.tau_s[0]:.3g}-{ch.curve.tau_s[-1]:.3g} s"
+
+
+def _channel_lines(ch: ChannelAnalysis, ch0: AllanDeviation) -> list[str]:
+    """One channel's block: its name and mean (with the fit range where it is not the whole
+    curve, and a misfit), its departures (with its taus where they differ from those of the
+    first channel's curve ``ch0``), and a line per term."""
+    out = [f"{ch.name}  (mean {ch.mean:.6g} {ch.unit})"]
+    r, g = ch.fit.fit_range, ch.fit.goodness
+    if r is not None and (r.source == "user" or r.band_limit_tau_s is not None):
+        why = "as given" if r.source == "user" else "below it a band limit"
+        out[-1] += f", fitted on {r.tau_min_s:.3g}-{r.tau_max_s:.3g} s ({why})"
+    if g is not None and g.misfit:
+        out[-1] += f"  MISFIT: sigmas x{g.sigma_inflation:.2g}"
+    found = _departures_line(ch)
+    if found:
+        out.append(f"  {found}")
+    if ch.curve.tau_s.size != ch0.tau_s.size or ch.curve.rate_hz != ch0.rate_hz:
+        out[-1] += (
+            f", {ch.curve.tau_s.size} taus {ch.curve.tau_s[0]:.3g}-{ch.curve.tau_s[-1]:.3g} s"
+        )
+    out += [_term_line(ch, k) for k in TERM_NAMES]
+    return out
+
+
+def _term_line(ch: ChannelAnalysis, k: str) -> str:
+    """The line of term ``k`` of a channel: its value ± sigma in datasheet units and in SI, or
+    its upper bound; beside N the spectrum's white level, beside B the Allan floor."""
+    t = ch.fit[k]
+    ds = DATASHEET[ch.sensor][k]
+    title = f"  {TERM_TITLES[ch.sensor][k]:<21} {k}"
+    if t.resolved:
+        shown = f"{_fmt(t.value, t.sigma, ds.per_si)} {ds.label}"
+        si = f"{_fmt(t.value, t.sigma, 1.0)} {SI_LABEL[ch.sensor][k]}"
+    else:
+        bound = t.upper_bound
+        shown = "not resolved"
+        if bound is not None:
+            shown += f" (< {bound * ds.per_si:.3g} {ds.label})"
+            si = f"(< {bound:.3g} {SI_LABEL[ch.sensor][k]})"
+        else:
+            si = ""
+    line = f"{title}  {shown:<38} {si}"
+    dep = ch.departures
+    if k == "N" and dep is not None and dep.psd_n is not None:
+        line += f"   spectrum {dep.psd_n * ds.per_si:.4g} {ds.label}"
+    if k == "B":
+        if ch.fit.floor is not None and ch.fit.floor_tau_s is not None:
+            line += (
+                f"   Allan floor {ch.fit.floor * ds.per_si:.4g} {ds.label} "
+                f"at {ch.fit.floor_tau_s:.3g} s"
             )
-        for k in TERM_NAMES:
-            t = ch.fit[k]
-            ds = DATASHEET[ch.sensor][k]
-            title = f"  {TERM_TITLES[ch.sensor][k]:<21} {k}"
-            if t.resolved:
-                shown = f"{_fmt(t.value, t.sigma, ds.per_si)} {ds.label}"
-                si = f"{_fmt(t.value, t.sigma, 1.0)} {SI_LABEL[ch.sensor][k]}"
-            else:
-                bound = t.upper_bound
-                shown = "not resolved"
-                if bound is not None:
-                    shown += f" (< {bound * ds.per_si:.3g} {ds.label})"
-                    si = f"(< {bound:.3g} {SI_LABEL[ch.sensor][k]})"
-                else:
-                    si = ""
-            line = f"{title}  {shown:<38} {si}"
-            dep = ch.departures
-            if k == "N" and dep is not None and dep.psd_n is not None:
-                line += f"   spectrum {dep.psd_n * ds.per_si:.4g} {ds.label}"
-            if k == "B":
-                if ch.fit.floor is not None and ch.fit.floor_tau_s is not None:
-                    line += (
-                        f"   Allan floor {ch.fit.floor * ds.per_si:.4g} {ds.label} "
-                        f"at {ch.fit.floor_tau_s:.3g} s"
-                    )
-                else:
-                    line += "   no floor within the curve"
-            out.append(line.rstrip())
-    return "\n".join(out) + "\n"
+        else:
+            line += "   no floor within the curve"
+    return line.rstrip()
 
 
 def _departures_line(ch: ChannelAnalysis) -> str:
