@@ -97,12 +97,17 @@ def format_table(prediction: DriftPrediction, names: OptionNames = python_names)
             for q in QUANTITIES
         )
         lines.append(f"{_time(float(p.t_s[i])):>8} {cells}")
-    if not p.sources:
-        return "\n".join(line.rstrip() for line in lines) + "\n"
+    if p.sources:
+        lines += _by_source(p, rows)
+    return "\n".join(line.rstrip() for line in lines) + "\n"
 
+
+def _by_source(p: DriftPrediction, rows: list[int]) -> list[str]:
+    """The report's part on each source alone (``p`` has some): its share of the horizontal
+    mean square at the checkpoints (sample indices ``rows``), its shares and horizontal RMS
+    beside its law at the end, and the dominant sources; the lines start with a blank one."""
     width = max(len(SOURCE_TITLES[s.name]) for s in p.sources) + 2
-    lines.append("")
-    lines.append("share of the horizontal mean square, by source (each source alone)")
+    lines = ["", "share of the horizontal mean square, by source (each source alone)"]
     lines.append(
         f"  {'source':<{width}}" + "".join(f"{_time(t) + ' s':>9}" for t in p.checkpoints_s)
     )
@@ -140,7 +145,7 @@ def format_table(prediction: DriftPrediction, names: OptionNames = python_names)
             f"dominant {_SHORT[q]} error at {_time(p.duration_s)} s: {SOURCE_TITLES[name]}"
             f"{extra}, {100.0 * share:.0f} % of the mean square"
         )
-    return "\n".join(line.rstrip() for line in lines) + "\n"
+    return lines
 
 
 def _floats(values: Any) -> list[float | None]:
