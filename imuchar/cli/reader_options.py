@@ -65,7 +65,7 @@ class SensorUnit(_StrParamType):
         return text
 
 
-def reader_options(func: F) -> F:
+def reader_options(func: F) -> F:  # long: a list of click option declarations, one per flag
     """Add the options that say where the samples are in a log and in which units."""
     options = [
         click.option("--time-column", help="Column of time stamps (default: auto-detect)."),
