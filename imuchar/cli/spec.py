@@ -38,6 +38,14 @@ FIGURES: tuple[tuple[str, str, str, str], ...] = (
 )  # fmt: skip
 
 
+def _exists(path: str) -> bool:
+    """Whether ``path`` names something (a name too long for the file system names nothing)."""
+    try:
+        return Path(path).exists()
+    except (OSError, ValueError):
+        return False
+
+
 def _dest(option: str) -> str:
     return "fig_" + option.lstrip("-").replace("-", "_")
 
@@ -111,7 +119,7 @@ def spec(
     for path in (json_path, kalibr_path):
         check_output(path)
     given = [o for o, v in figures.items() if v is not None]
-    if from_psd is not None and Path(from_psd).exists():
+    if from_psd is not None and _exists(from_psd):
         extra = given + [
             name for name, value in (
                 ("SPEC_FILE", spec_file), ("--preset", preset), ("--json", json_path),
