@@ -7,7 +7,6 @@ the few flags below whose keyword differs, or else as ``--`` and the keyword wit
 
 from __future__ import annotations
 
-import shlex
 from dataclasses import dataclass, field
 
 import click
@@ -49,8 +48,10 @@ def _value(value: object) -> str:
         return f"{value:g}"
     if isinstance(value, tuple | list):
         return ",".join(str(v) for v in value)
+    import shlex  # here: only a message that names a value needs it
+
     text = str(value)
-    return shlex.quote(text) if text != shlex.quote(text) else text
+    return shlex.quote(text)
 
 
 @dataclass(frozen=True)
