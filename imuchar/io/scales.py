@@ -151,7 +151,7 @@ def require_sensor_unit(unit: str, sensor: Sensor, label: str) -> float:
     return scale
 
 
-def require_scale(value: Any, sensor: Sensor, label: str) -> float:
+def require_scale(value: object, sensor: Sensor, label: str) -> float:
     """A raw-value scale factor (``gyro_scale``, ``accel_scale``): a finite number, not zero.
 
     Raises
@@ -160,7 +160,7 @@ def require_scale(value: Any, sensor: Sensor, label: str) -> float:
         If ``value`` is not one; ``label`` starts the message.
     """
     try:
-        scale = float(value)
+        scale = float(value)  # type: ignore[arg-type]  # any object: TypeError is caught
     except (TypeError, ValueError):
         scale = math.nan
     if isinstance(value, bool) or not math.isfinite(scale) or scale == 0.0:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal, TypedDict, Unpack
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +22,23 @@ _FloatArray = npt.NDArray[np.float64]
 
 OutputFormat = Literal["csv", "parquet", "mcap", "ros1", "ros2"]
 OUTPUT_FORMATS: tuple[OutputFormat, ...] = ("csv", "parquet", "mcap", "ros1", "ros2")
+
+
+class MessageWriteOptions(TypedDict, total=False):
+    """The options of the message writers (each takes those of its format): the topics, and
+    ``encoding``, ``compression``, ``chunk_size`` (MCAP), ``compression``, ``chunk_bytes``
+    (ROS 1), ``storage`` (ROS 2)."""
+
+    topic: str
+    gyro_topic: str | None
+    accel_topic: str | None
+    encoding: str
+    compression: str
+    chunk_size: int
+    chunk_bytes: int
+    storage: str
+
+
 _BY_SUFFIX: dict[str, OutputFormat] = {
     ".csv": "csv", ".parquet": "parquet", ".pq": "parquet", ".mcap": "mcap", ".bag": "ros1",
 }  # fmt: skip
@@ -32,7 +49,7 @@ def write_log(
     path: str | os.PathLike[str],
     *,
     format: OutputFormat | None = None,
-    **options: Any,
+    **options: Unpack[MessageWriteOptions],
 ) -> Path:
     """Write a log as a table, an MCAP file, a ROS 1 bag or a ROS 2 bag.
 
@@ -74,7 +91,7 @@ def write_log(
     target = Path(path)
     fmt = _output_format(target, format)
     if fmt in ("mcap", "ros1", "ros2"):
-        return _write_messages(log, target, fmt, options)
+        return _write_messages(log, target, fmt, dict(options))
     if options:
         raise InputError(f"cannot write {target}: {', '.join(options)} apply to message logs")
     table = _table_of(log, target)
@@ -114,7 +131,7 @@ def _output_format(target: Path, format: str | None) -> OutputFormat:
     return format
 
 
-def _write_messages(log: ImuLog, target: Path, fmt: str, options: dict[str, Any]) -> Path:
+def _write_messages(log: ImuLog, target: Path, fmt: str, options: dict[str, object]) -> Path:
     for s in log.sensors:
         if s.data.ndim != 2 or s.data.shape[1] != 3:
             raise InputError(
@@ -124,15 +141,15 @@ def _write_messages(log: ImuLog, target: Path, fmt: str, options: dict[str, Any]
     if fmt == "mcap":
         from imuchar.io.mcap import write_mcap
 
-        write_mcap(log, target, **options)
+        write_mcap(log, target, **options)  # type: ignore[arg-type]  # checked by the writer
     elif fmt == "ros1":
         from imuchar.io.ros1 import write_ros1_bag
 
-        write_ros1_bag(log, target, **options)
+        write_ros1_bag(log, target, **options)  # type: ignore[arg-type]
     else:
         from imuchar.io.ros2 import write_ros2_bag
 
-        write_ros2_bag(log, target, **options)
+        write_ros2_bag(log, target, **options)  # type: ignore[arg-type]
     return target
 
 
