@@ -99,9 +99,12 @@ def run(
     outputs: Sequence[str] = (),
     timeout_s: float = TIMEOUT_S,
     stdin: bytes | None = None,
+    expect_success: bool = False,
 ) -> Run:
     """Run ``python -m imuchar *args`` with ``folder`` as its working folder and check the
     promise; ``outputs`` are the names (relative to ``folder``) it may create or change.
+    With ``expect_success`` the run is to end with exit 0 (a damaged file read in part, with
+    a warning), the rest of the promise as ever.
 
     Returns the run for the case's own checks (its exit status, its message).
     """
@@ -147,7 +150,7 @@ def run(
         argv, child.returncode, streams["out"].decode(errors="replace"),
         streams["err"].decode(errors="replace"), time.monotonic() - start, usage / 1024,
     )  # fmt: skip
-    _check(result, folder, before, scratch, token, outputs)
+    _check(result, folder, before, scratch, token, outputs, expect_success)
     return result
 
 
@@ -172,6 +175,7 @@ def _check(
     scratch: Path,
     token: str,
     outputs: Sequence[str],
+    expect_success: bool = False,
 ) -> None:
     deadline = time.monotonic() + 3.0
     while (alive := _alive_with(token)) and time.monotonic() < deadline:
@@ -180,11 +184,14 @@ def _check(
         os.kill(pid, signal.SIGKILL)
     assert not alive, f"{result}\nleft processes {alive} running"
     assert "Traceback" not in result.stderr, str(result)
-    assert result.code in (1, 2), str(result)
     lines = result.stderr.splitlines()
-    assert lines and lines[-1].startswith("imuchar: error: "), str(result)
+    if expect_success:
+        assert result.code == 0, str(result)
+    else:
+        assert result.code in (1, 2), str(result)
+        assert lines and lines[-1].startswith("imuchar: error: "), str(result)
     assert all(line.startswith("imuchar: ") for line in lines), str(result)
-    assert max(len(line) for line in lines) <= LONGEST_LINE, str(result)
+    assert max((len(line) for line in lines), default=0) <= LONGEST_LINE, str(result)
     assert result.peak_mb < PEAK_MB, str(result)
     left = sorted(p.name for p in scratch.iterdir())
     assert not left, f"{result}\nleft in the temporary folder: {left[:10]}"
