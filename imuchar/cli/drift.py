@@ -12,6 +12,7 @@ from imuchar.cli.options import (
     PLOT_FORMATS,
     QuantityType,
     check_output,
+    check_outputs,
     write_outputs,
 )
 from imuchar.errors import InputError
@@ -221,6 +222,8 @@ def drift(
     if accel_floor_tau_s is not None:
         floor_tau["accel"] = accel_floor_tau_s
     tilt_rad = 0.0 if tilt is None else parse_quantity(tilt, "angle")
+    outputs = {"--json": json_path, "--csv": csv_path, "--plot": plot_path}
+    check_outputs([spec_path], outputs, "spec file")
     for path in (json_path, csv_path):
         check_output(path)
     check_output(plot_path, PLOT_FORMATS)

@@ -15,18 +15,28 @@ from imuchar.errors import InputError
 PLOT_FORMATS = ("png", "svg", "pdf")
 
 
+#: The path that means standard output for a text output (``--json -``).
+STDOUT = "-"
+_STDOUT_KEY = "imuchar.stdout"
+_INPUTS_KEY = "imuchar.inputs"
+
+
 def write_outputs(
     texts: Mapping[str, str],
     plot_path: str | None = None,
     figure: Callable[[], Any] | None = None,
     save: Callable[[Any, str, str], None] | None = None,
 ) -> None:
-    """Each text to its file, then the plot that ``figure()`` draws, saved by ``save(fig,
-    path, format)`` (default :func:`imuchar.plot.allan.save_figure`, imported then): every
-    one atomically (complete, or the old file left as it was)."""
+    """Each text to its file (``-``: standard output), then the plot that ``figure()``
+    draws, saved by ``save(fig, path, format)`` (default
+    :func:`imuchar.plot.allan.save_figure`, imported then): every one atomically (complete,
+    or the old file left as it was), a device or a pipe written through."""
     from imuchar.io.atomic import atomic_output
 
     for path, text in texts.items():
+        if path == STDOUT:
+            _write_stdout(text)
+            continue
         with atomic_output(path) as tmp:
             tmp.write_text(text, encoding="utf-8")
     if plot_path and figure is not None:
@@ -39,14 +49,62 @@ def write_outputs(
             save(fig, str(tmp), plot_path.rsplit(".", 1)[-1].lower())
 
 
+def _write_stdout(text: str) -> None:
+    """``text`` on the standard output that :func:`check_output` set aside for it."""
+    import sys
+
+    ctx = click.get_current_context(silent=True)
+    stream: Any = ctx.meta.get(_STDOUT_KEY, sys.stdout) if ctx is not None else sys.stdout
+    try:
+        stream.write(text)
+        stream.flush()
+    except OSError as exc:
+        from imuchar.io.atomic import write_failed
+
+        raise write_failed("standard output (-)", exc) from exc
+
+
+def _claim_stdout() -> None:
+    """Standard output carries an output (``--json -``): what the command would print there
+    (its table) is left out, so that the output is all it holds."""
+    import io
+    import sys
+
+    ctx = click.get_current_context(silent=True)
+    if ctx is None or _STDOUT_KEY in ctx.meta:
+        return
+    real = sys.stdout
+    ctx.meta[_STDOUT_KEY] = real
+    sys.stdout = io.StringIO()
+
+    def restore() -> None:
+        sys.stdout = real
+
+    ctx.call_on_close(restore)
+
+
 def check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> None:
     """Fail before the work, not after it, if an output cannot be written.
 
-    ``suffixes`` are the formats the output may have (e.g. :data:`PLOT_FORMATS`).
+    ``suffixes`` are the formats the output may have (e.g. :data:`PLOT_FORMATS`); without
+    them the output is text, and ``-`` is standard output (the table is then not printed).
+    A character device (``/dev/null``) or a pipe is written through; a folder, a block device
+    or a socket is refused.
     """
+    import os
     from pathlib import Path
 
+    from imuchar.io.atomic import refusal, written_through
+
     if path is None:
+        return
+    if path == STDOUT:
+        if suffixes is not None:
+            raise InputError(
+                f"cannot write the plot to standard output ({path}): give a file name ending "
+                f"in {', '.join('.' + s for s in suffixes)}"
+            )
+        _claim_stdout()
         return
     target = Path(path)
     if suffixes is not None and target.suffix.lower().lstrip(".") not in suffixes:
@@ -54,25 +112,27 @@ def check_output(path: str | None, suffixes: tuple[str, ...] | None = None) -> N
             f"cannot write plot {path}: unknown format {target.suffix or '(none)'}; "
             f"use a name ending in {', '.join('.' + s for s in suffixes)}"
         )
+    why = refusal(target)
+    if why is not None:
+        raise InputError(f"cannot write {path}: {why}")
+    if written_through(target):
+        return
     folder = target.parent
     if not folder.is_dir():
         raise InputError(f"cannot write {path}: folder {folder} does not exist; create it first")
-    if target.is_dir():
-        raise InputError(f"cannot write {path}: it is a folder; give a file name")
-    from imuchar.io.atomic import not_a_file
-
-    kind = not_a_file(target)
-    if kind is not None:
-        raise InputError(
-            f"cannot write {path}: it is {kind}, not a file, and an output replaces its path; "
-            "give a file name"
-        )
-    import os
-
     if not os.access(folder, os.W_OK | os.X_OK):
         raise InputError(
             f"cannot write {path}: folder {folder} is not writable (permission denied); "
             "choose a folder you can write to"
+        )
+    try:
+        longest = os.pathconf(folder, "PC_NAME_MAX")
+    except (OSError, ValueError):
+        longest = 255
+    if len(os.fsencode(target.name)) > longest:
+        raise InputError(
+            f"cannot write {path[:80]}...: its name is {len(os.fsencode(target.name))} bytes, "
+            f"more than the {longest} the file system allows; give a shorter name"
         )
 
 
@@ -109,15 +169,53 @@ def make_folder(path: str, option: str) -> None:
         )
 
 
-def check_outputs(inputs: Sequence[str], outputs: Mapping[str, str | None]) -> None:
+def _same(a: str, b: str) -> bool:
+    """Whether two paths name one file (through links, hard links included)."""
+    import os
+    from pathlib import Path
+
+    try:
+        return os.path.samefile(a, b)
+    except (OSError, ValueError):
+        try:
+            return Path(a).resolve() == Path(b).resolve()
+        except (OSError, ValueError, RuntimeError):
+            return False
+
+
+def _member(path: str, folder: str) -> bool:
+    """Whether ``path`` is a file that exists inside ``folder`` (at any depth)."""
+    from pathlib import Path
+
+    try:
+        inside, where = Path(path).resolve(), Path(folder).resolve()
+        return inside.exists() and where in inside.parents
+    except (OSError, ValueError, RuntimeError):
+        return False
+
+
+def inputs_read(ctx: click.Context | None = None) -> list[str]:
+    """The inputs the running command (or ``ctx``'s) named to :func:`check_outputs` (for the
+    CLI's messages about an error that does not name its file)."""
+    ctx = ctx or click.get_current_context(silent=True)
+    found: list[str] = ctx.meta.get(_INPUTS_KEY, []) if ctx is not None else []
+    return found
+
+
+def check_outputs(
+    inputs: Sequence[str | None], outputs: Mapping[str, str | None], kind: str = "log"
+) -> None:
     """Fail before the work if two outputs share a file, or an output is one of the inputs.
 
     Parameters
     ----------
     inputs : sequence of str
-        The logs (or other files) the command reads.
+        The logs (or other files: a spec, a JSON) the command reads; None for one not given.
+        A folder (a ROS 2 bag) counts with every file in it.
     outputs : mapping of str to str or None
         Option (``--json``) to the path it names, None when not given.
+    kind : str
+        What the inputs are, for the message (``log``, ``spec file``).
 
     Raises
     ------
@@ -126,24 +224,36 @@ def check_outputs(inputs: Sequence[str], outputs: Mapping[str, str | None]) -> N
         one output would replace another.
     """
     import os
-    from pathlib import Path
 
-    def same(a: str, b: str) -> bool:
-        try:
-            return os.path.samefile(a, b)
-        except OSError:
-            return Path(a).resolve() == Path(b).resolve()
+    from imuchar.io.atomic import not_a_file
 
+    read = [str(p) for p in inputs if p]
+    ctx = click.get_current_context(silent=True)
+    if ctx is not None:
+        ctx.meta[_INPUTS_KEY] = read
     named = [(option, path) for option, path in outputs.items() if path]
     for k, (option, path) in enumerate(named):
-        for log in inputs:
-            if same(path, log):
+        if path == STDOUT:
+            twice = [o for o, p in named[k + 1 :] if p == STDOUT]
+            if twice:
                 raise InputError(
-                    f"cannot write {path}: {option} names the log being read, which would be "
+                    f"cannot write both {option} and {twice[0]} to standard output ({path}); "
+                    "give one of them a file name"
+                )
+            continue
+        for source in read:
+            if _same(path, source):
+                raise InputError(
+                    f"cannot write {path}: {option} names the {kind} being read, which would be "
                     "overwritten; give the output another name"
                 )
+            if os.path.isdir(source) and _member(path, source):
+                raise InputError(
+                    f"cannot write {path}: {option} names a file of {source}, which is read, "
+                    "and it would be overwritten; give the output a name outside it"
+                )
         for other, other_path in named[k + 1 :]:
-            if same(path, other_path):
+            if _same(path, other_path) and not_a_file(path) != "a device":
                 raise InputError(
                     f"cannot write {path}: both {option} and {other} name it, and one would "
                     "replace the other; give each its own file"

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import click
 
 from imuchar.cli.names import flag_names, warn
-from imuchar.cli.options import PLOT_FORMATS, check_output, cpus, write_outputs
+from imuchar.cli.options import PLOT_FORMATS, check_output, check_outputs, cpus, write_outputs
 from imuchar.cli.reader_options import read_options, reader_options
 
 if TYPE_CHECKING:
@@ -85,6 +85,7 @@ def psd(
     The spectra are one-sided (scipy.signal.welch): white noise N shows as 2 N^2, so
     N = sqrt(plateau / 2).  The Allan fit's N of the same log is printed beside it.
     """
+    check_outputs([log], {"--json": json_path, "--csv": csv_path, "--plot": plot_path})
     for path in (json_path, csv_path):
         check_output(path)
     check_output(plot_path, PLOT_FORMATS)

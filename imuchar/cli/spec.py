@@ -8,7 +8,13 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from imuchar.cli.names import flag_names, text
-from imuchar.cli.options import DURATION, QuantityType, check_output, write_outputs
+from imuchar.cli.options import (
+    DURATION,
+    QuantityType,
+    check_output,
+    check_outputs,
+    write_outputs,
+)
 from imuchar.cli.psd import echo_spectra, spectra_of, spectrum_options
 from imuchar.cli.reader_options import reader_options
 from imuchar.errors import InputError
@@ -116,6 +122,7 @@ def spec(
 
         click.echo(format_presets(), nl=False)
         return
+    check_outputs([spec_file], {"--json": json_path, "--kalibr": kalibr_path}, "spec file")
     for path in (json_path, kalibr_path):
         check_output(path)
     given = [o for o, v in figures.items() if v is not None]

@@ -185,9 +185,11 @@ def _special_outputs(tmp_path: Path) -> list[tuple[Path, int]]:
     return out
 
 
-def test_an_output_that_is_a_device_or_a_pipe_is_refused_and_left_alone(
+def test_an_output_that_is_a_device_or_a_pipe_is_written_through_and_left_alone(
     tmp_path: Path, logs: dict[str, Path]
 ) -> None:
+    """A device is written through (never replaced by a file); a pipe that no process reads
+    is an error after the work (never a wait without end), and stays a pipe."""
     import stat
 
     from imuchar.errors import OutputError
@@ -195,9 +197,15 @@ def test_an_output_that_is_a_device_or_a_pipe_is_refused_and_left_alone(
 
     for target, kind in _special_outputs(tmp_path):
         for option in ("--json", "--csv", "--kalibr"):
-            line = assert_error(run("allan", logs["csv"], option, target), target.name,
-                                "not a file, and an output replaces its path")  # fmt: skip
-            assert "it is a " in line
-        with pytest.raises(OutputError, match="not a file"), atomic_output(target) as tmp:
-            tmp.write_text("x")
+            result = run("allan", logs["csv"], option, target)
+            if kind == stat.S_IFIFO:
+                last = result.stderr.splitlines()[-1]
+                assert result.code == 1 and "Traceback" not in result.stderr
+                assert last.startswith("imuchar: error: cannot write ") and target.name in last
+                assert "no process reads the pipe" in last
+            else:
+                assert result.code == 0, result.stderr
+        if kind == stat.S_IFIFO:
+            with pytest.raises(OutputError, match="no process reads"), atomic_output(target) as tmp:
+                tmp.write_text("x")
         assert stat.S_IFMT(os.stat(target).st_mode) == kind  # still the pipe or the device

@@ -143,7 +143,8 @@ def test_outputs_are_complete(tmp_path: Path) -> None:
 def test_a_failed_write_leaves_no_partial_file(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, option: str
 ) -> None:
-    """The write fails half-way: the old file stays as it was and no temporary is left."""
+    """The disk fills half-way through the write: one line saying so, exit 1, the old file
+    as it was and no temporary left."""
     target = tmp_path / ("out.png" if option == "--plot" else "out.txt")
     target.write_text("old", encoding="utf-8")
 
@@ -159,7 +160,10 @@ def test_a_failed_write_leaves_no_partial_file(
     monkeypatch.setattr(Path, "write_text", broken_text)
     monkeypatch.setattr("imuchar.plot.drift.save_figure", broken_figure)
     result = _run("--tilt", "1 deg", "--duration", "5", "--runs", "20", option, str(target))
-    assert result.exit_code != 0 and isinstance(result.exception, OSError)
+    assert result.exit_code == 1 and "Traceback" not in result.stderr
+    assert result.stderr.splitlines()[-1] == (
+        f"imuchar: error: no space left on device writing {target}; nothing was written"
+    )
     assert target.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == [target.name]
 
