@@ -29,7 +29,7 @@ def info(log: str, time_source: str | None) -> None:
 
     found = describe_log(log, time=time_source, parts=parts(cpus()))  # type: ignore[arg-type]
     click.echo(f"{found.path}: {found.description}, {_mb(found.size_bytes)}, "
-               f"{len(found.topics)} topic(s)")  # fmt: skip
+               f"{found.n_topics} topic(s)")  # fmt: skip
     rows = [("topic", "type", "messages", "rate Hz", "duration s")]
     for t in found.topics:
         i = t.info
@@ -45,6 +45,8 @@ def info(log: str, time_source: str | None) -> None:
     widths = [max(len(r[k]) for r in rows) for k in range(5)]
     for r in rows:
         click.echo("  " + "  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip())
+    if found.n_topics > len(found.topics):
+        click.echo(f"  ... and {found.n_topics - len(found.topics)} more topic(s), not listed")
     for t in found.topics:
         if t.problem:
             click.echo(f"{t.info.topic}: cannot be read: {text(t.problem)}")

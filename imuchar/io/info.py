@@ -10,10 +10,15 @@ from typing import Literal
 import numpy as np
 
 from imuchar.errors import ImucharError
-from imuchar.io.messages import IMU, IMU_TYPES, Parts, TopicInfo
+from imuchar.io.messages import IMU, IMU_TYPES, Container, Parts, TopicInfo
+from imuchar.io.topics import Wanted
 from imuchar.notices import Message, Notice
 from imuchar.output_step import output_step
-from imuchar.records import SensorSeries, Timing
+from imuchar.records import ImuLog, SensorSeries, Timing
+
+#: The topics :func:`describe_log` reports on, the first of the log's (the others are counted
+#: in :attr:`LogInfo.n_topics`): a bag of 10^4 topics is listed in a screen or two.
+MAX_LISTED = 100
 
 
 @dataclass(frozen=True)
@@ -54,8 +59,11 @@ class LogInfo:
         The format in words (``MCAP``, ``ROS 1 bag``...).
     size_bytes : int
     topics : tuple of TopicReport
+        The first :data:`MAX_LISTED` topics of the log.
     warnings : tuple of Notice
         Damage found while reading, and the readers' notes.
+    n_topics : int
+        How many topics the log has (-1: as many as :attr:`topics`).
     """
 
     path: str
@@ -64,6 +72,11 @@ class LogInfo:
     size_bytes: int
     topics: tuple[TopicReport, ...]
     warnings: tuple[Notice, ...]
+    n_topics: int = -1
+
+    def __post_init__(self) -> None:
+        if self.n_topics < 0:
+            object.__setattr__(self, "n_topics", len(self.topics))
 
 
 def _steps(series: SensorSeries) -> tuple[tuple[str, float | None], ...]:
@@ -122,28 +135,93 @@ def describe_log(
             for s in log.sensors
         )  # fmt: skip
         return LogInfo(str(path), fmt.name, fmt.description, _size(target), reports, log.warnings)
-    from imuchar.io.bags import open_container, read_container
+    from imuchar.io.bags import open_container
 
     container = open_container(str(path), fmt.name)
-    reports_list: list[TopicReport] = []
-    warnings: list[Notice] = []
-    for info in container.topics():
-        if info.msgtype not in IMU_TYPES:
-            reports_list.append(TopicReport(info))
-            continue
-        source: Literal["header", "log"] = time or "header"
-        try:
-            if info.msgtype == IMU:
-                log = read_container(container, topic=info.topic, time=source, parts=parts)
-            else:
-                log = read_container(container, gyro_topic=info.topic, time=source, parts=parts)
-        except ImucharError as exc:
-            reports_list.append(TopicReport(info, problem=exc.message))
-            continue
-        series = log.sensors[0]
-        steps = tuple(step for s in log.sensors for step in _steps(s))
-        reports_list.append(TopicReport(info, series.timing, log.source.time_source, steps=steps))
-        warnings.extend(w for w in log.warnings if w not in warnings)
+    try:
+        every = container.topics()
+        listed = every[:MAX_LISTED]
+        imu = [i for i in listed if i.msgtype in IMU_TYPES]
+        found = _imu_reports(container, imu, time or "header", parts)
+        reports = tuple(found[i.topic][0] if i.topic in found else TopicReport(i) for i in listed)
+        warnings = [w for _, said in found.values() for w in said]
+    finally:
+        close = getattr(container, "close", None)
+        if close is not None:
+            close()
+    said: list[Notice] = []
+    for line in [*container.warnings, *warnings]:
+        if line not in said:
+            said.append(line)
     return LogInfo(
-        str(path), fmt.name, fmt.description, _size(target), tuple(reports_list), tuple(warnings)
+        str(path), fmt.name, fmt.description, _size(target), reports, tuple(said), len(every)
     )
+
+
+_Report = tuple[TopicReport, tuple[Notice, ...]]  # a topic's report, its read's warnings
+
+
+def _wanted(info: TopicInfo) -> Wanted:
+    return Wanted(info, ("gyro", "accel") if info.msgtype == IMU else ("gyro",))
+
+
+def _imu_reports(
+    container: Container,
+    imu: list[TopicInfo],
+    time: Literal["header", "log"],
+    parts: Parts | None,
+) -> dict[str, _Report]:
+    """The report of each IMU topic, from one read of the log for all of them; where that
+    read fails (one topic's messages do not decode), one read per topic, so that each topic
+    says its own problem."""
+    from imuchar.io.bags import _log, _needs_log_times, _scales
+    from imuchar.io.fill import read_topics
+
+    if not imu:
+        return {}
+    wanted = tuple(_wanted(i) for i in imu)
+    log_times = not (time == "header" and container.skips_log_times)
+    before = len(container.warnings)
+    try:
+        store = read_topics(container, wanted, time, log_times, None, parts)
+        if not log_times and any(_needs_log_times((w,), store) for w in wanted):
+            del store
+            del container.warnings[before:]
+            store = read_topics(container, wanted, time, True, None, parts)
+    except ImucharError as exc:
+        if len(wanted) == 1:
+            return {imu[0].topic: (TopicReport(imu[0], problem=exc.message), ())}
+        del container.warnings[before:]
+        return {i.topic: _alone(container, i, time, parts) for i in imu}
+    scales = _scales(container.path, None, None, None, None)
+    out: dict[str, _Report] = {}
+    for w in wanted:
+        try:
+            log = _log(container, (w,), store, time, scales)
+        except ImucharError as exc:
+            out[w.topic.topic] = (TopicReport(w.topic, problem=exc.message), ())
+            continue
+        out[w.topic.topic] = _report(w.topic, log)
+    return out
+
+
+def _alone(
+    container: Container, info: TopicInfo, time: Literal["header", "log"], parts: Parts | None
+) -> _Report:
+    """The report of one IMU topic, read alone."""
+    from imuchar.io.bags import read_container
+
+    try:
+        if info.msgtype == IMU:
+            log = read_container(container, topic=info.topic, time=time, parts=parts)
+        else:
+            log = read_container(container, gyro_topic=info.topic, time=time, parts=parts)
+    except ImucharError as exc:
+        return TopicReport(info, problem=exc.message), ()
+    return _report(info, log)
+
+
+def _report(info: TopicInfo, log: ImuLog) -> _Report:
+    series = log.sensors[0]
+    steps = tuple(step for s in log.sensors for step in _steps(s))
+    return TopicReport(info, series.timing, log.source.time_source, steps=steps), log.warnings
