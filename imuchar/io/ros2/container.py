@@ -12,7 +12,7 @@ import tempfile
 import weakref
 from collections.abc import Collection, Iterator, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, BinaryIO
 
 import numpy as np
 import numpy.typing as npt
@@ -36,12 +36,15 @@ from imuchar.io.ros2.layout import (
     scan_folder,
 )
 from imuchar.io.ros2.sqlite import (
+    Connection,
     Page,
+    StepsExceeded,
     copy_prefix,
     cut_short,
     db_definitions,
     db_summary,
     db_topics,
+    explained,
     fetch_page,
     offsets_of,
     open_db,
@@ -55,6 +58,12 @@ if TYPE_CHECKING:
 
 __all__ = ["PAGE_ROWS", "Ros2BagContainer"]
 
+#: What a file-compressed storage file may inflate to: FILE_RATIO times its size, at least
+#: FILE_MIN_BYTES (a rosbag2 file compresses 2 to 10 times; zstd's RLE blocks reach 30000).
+FILE_RATIO = 100
+FILE_MIN_BYTES = 64 << 20
+_PROC_FD = Path("/proc/self/fd")
+
 #: Rows fetched from a ``.db3`` per batch.  Pages of 10^4 rows (3 MB of Imu messages) read
 #: 1.3-1.5 times faster than pages of 10^5, whose rows no longer fit in the CPU caches.
 PAGE_ROWS = 10_000
@@ -62,18 +71,97 @@ PAGE_ROWS = 10_000
 _I64 = npt.NDArray[np.int64]
 
 
-def _decompress(messages: Sequence[bytes]) -> tuple[list[bytes], _I64]:
-    """zstd-decompress each message (rosbag2 "message" compression): the kept ones, their index."""
+#: What one zstd-compressed message may inflate to: :data:`MESSAGE_RATIO` times its
+#: compressed size, at least :data:`MIN_MESSAGE_BYTES` and at most :data:`MAX_MESSAGE_BYTES`
+#: (an Imu message is about 330 bytes and compresses to about 100), so that a page of
+#: messages never inflates past 64 times the file it came from.
+MESSAGE_RATIO = 64
+MIN_MESSAGE_BYTES = 1 << 10
+MAX_MESSAGE_BYTES = 1 << 16
+
+
+def _message_limit(size: int) -> int:
+    return min(MAX_MESSAGE_BYTES, max(MIN_MESSAGE_BYTES, MESSAGE_RATIO * size))
+
+
+def _decompress(messages: Sequence[bytes]) -> tuple[list[bytes], _I64, int]:
+    """zstd-decompress each message (rosbag2 "message" compression), each streamed up to its
+    bound (:func:`_message_limit`): the kept ones, their index, and how many passed it."""
     import zstandard
 
     context = zstandard.ZstdDecompressor()
     kept: list[bytes] = []
     where: list[int] = []
+    bombs = 0
     for i, data in enumerate(messages):
-        with contextlib.suppress(zstandard.ZstdError):
-            kept.append(context.decompressobj().decompress(data))
-            where.append(i)
-    return kept, np.asarray(where, dtype=np.int64)
+        limit = _message_limit(len(data))
+        try:
+            declared = zstandard.frame_content_size(data)  # -1 where the frame does not say
+        except zstandard.ZstdError:
+            continue
+        if declared > limit:
+            bombs += 1
+            continue
+        try:  # into a buffer of the size declared, else of the limit
+            out = context.decompress(data, max_output_size=limit)
+        except zstandard.ZstdError:  # damaged, cut short, or more than the limit
+            bombs += _inflates_past(context, data, limit)
+            continue
+        kept.append(out)
+        where.append(i)
+    return kept, np.asarray(where, dtype=np.int64), bombs
+
+
+def _inflates_past(context: Any, data: bytes, limit: int) -> bool:
+    """Whether ``data`` inflates past ``limit`` bytes (read up to just past it)."""
+    import zstandard
+
+    try:
+        with context.stream_reader(data) as reader:
+            return len(reader.read(limit + 1)) > limit
+    except zstandard.ZstdError:
+        return False
+
+
+#: Compressed bytes given to the decompressor at a time: at most 128 KiB of output for each
+#: 4 bytes (zstd's RLE blocks), so at most 4 MiB a call.
+_FEED = 128
+
+
+class _CutShort(Exception):
+    """A zstd stream whose last frame ends before its end."""
+
+    def __init__(self, written: int) -> None:
+        self.written = written
+
+
+def _inflate_into(src: BinaryIO, out: BinaryIO, limit: int, bound: str) -> int:
+    """Decompress the zstd frames of ``src`` into ``out``, a few bytes of input at a time:
+    the bytes written; :class:`Damage` past ``limit`` (``bound`` says it),
+    :class:`_CutShort` if the last frame is cut short, ``ZstdError`` at damage."""
+    import zstandard
+
+    context = zstandard.ZstdDecompressor()
+    frame = context.decompressobj()
+    pending = False  # a frame begun and not ended
+    written = 0
+    while data := src.read(1 << 16):
+        for at in range(0, len(data), _FEED):
+            chunk = data[at : at + _FEED]
+            while chunk:
+                block = frame.decompress(chunk)
+                pending = True
+                written += len(block)
+                if written > limit:
+                    raise Damage(f"it zstd-decompresses to {bound}")
+                out.write(block)
+                chunk = b""
+                if frame.eof:
+                    chunk, pending = frame.unused_data, False
+                    frame = context.decompressobj()
+    if pending:
+        raise _CutShort(written)
+    return written
 
 
 class Ros2BagContainer:
@@ -132,6 +220,9 @@ class Ros2BagContainer:
         self._local: dict[Path, Path] = {}
         self._journaled: set[Path] = set()
         self._scratch: Path | None = None
+        self._held: list[BinaryIO] = []  # the open scratch files
+        self._refused: dict[Path, Damage] = {}  # compressed files that are bombs
+        self._kept: dict[Path, Connection] = {}  # connections to scratch copies
         try:
             self._layout = self._find(Path(path))
             self._sizes = tuple(f.path.stat().st_size for f in self._layout.files)
@@ -223,18 +314,13 @@ class Ros2BagContainer:
     def _prepare(self, file: StorageFile) -> Path:
         path = file.path
         if file.compressed:
-            import zstandard
-
-            path = self._scratch_path(file, "plain")
-            with file.path.open("rb") as src, path.open("wb") as dst:
-                try:
-                    zstandard.ZstdDecompressor().copy_stream(src, dst)
-                except zstandard.ZstdError as exc:
-                    self._warn(
-                        notice("damage.decompression", "{file}: zstd decompression stopped "
-                               "({problem}); the rest is lost", file=str(file.path),
-                               problem=str(exc))
-                    )  # fmt: skip
+            if file.path in self._refused:
+                raise self._refused[file.path]
+            try:
+                path = self._inflate(file)
+            except Damage as exc:
+                self._refused[file.path] = exc
+                raise
         if file.storage != "sqlite3":
             return path
         wal = path.with_name(path.name + "-wal")
@@ -260,11 +346,93 @@ class Ros2BagContainer:
                 path = whole
         return path
 
-    def _connect(self, file: StorageFile) -> sqlite3.Connection:
+    def _connect(self, file: StorageFile) -> Connection:
         if file.path.stat().st_size == 0:  # sqlite would take it for a new, empty database
             raise Damage("the file is empty (0 bytes)")
+        if file.path in self._kept:
+            return self._kept[file.path]
         path = self._readable(file)
-        return open_db(path, path in self._journaled)
+        con = open_db(path, path in self._journaled)
+        if (
+            self._scratch is not None
+            and path.parent == self._scratch
+            and path not in self._journaled
+        ):
+            # A scratch copy: keep the connection, and its file only as long as it is open
+            # (sqlite reads an immutable file through the descriptor it opened).
+            con.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchall()
+            con.kept = True
+            self._kept[file.path] = con
+            path.unlink()
+            with contextlib.suppress(OSError):  # nothing left in it: nothing to leave behind
+                self._scratch.rmdir()
+                self._scratch = None
+        return con
+
+    def _inflate(self, file: StorageFile) -> Path:
+        """``file`` zstd-decompressed, streamed into a scratch file of at most
+        :data:`FILE_RATIO` times its size (at least :data:`FILE_MIN_BYTES`): the path to read
+        it at.  A frame that says it inflates to more, or data that does, is :class:`Damage`
+        (a decompression bomb) and nothing of it is kept."""
+        import zstandard
+
+        size = file.path.stat().st_size
+        limit = max(FILE_MIN_BYTES, FILE_RATIO * size)
+        bound = (f"more than {limit / 1e6:,.0f} MB, {FILE_RATIO} times its {size / 1e6:.3g} MB "
+                 "(a decompression bomb, not a rosbag2 storage file)")  # fmt: skip
+        with file.path.open("rb") as src:
+            try:
+                declared = zstandard.frame_content_size(src.read(18))
+            except zstandard.ZstdError:
+                declared = -1
+            if declared > limit:
+                raise Damage(f"its zstd frame says it inflates to {declared:,} bytes, {bound}")
+            src.seek(0)
+            out, path = self._scratch_file(file, "plain")
+            written = 0
+            try:
+                written = _inflate_into(src, out, limit, bound)
+            except _CutShort as cut:
+                written = cut.written
+                self._warn(
+                    notice("damage.decompression", "{file}: zstd decompression stopped (the "
+                           "last frame is cut short) after {done:,} bytes; the rest is lost",
+                           file=str(file.path), done=written)
+                )  # fmt: skip
+            except zstandard.ZstdError as exc:
+                self._warn(
+                    notice("damage.decompression", "{file}: zstd decompression stopped "
+                           "({problem}) after {done:,} bytes; the rest is lost",
+                           file=str(file.path), problem=str(exc), done=written)
+                )  # fmt: skip
+            except BaseException:
+                self._drop_scratch(out, path)
+                raise
+            out.flush()
+        return path
+
+    def _scratch_file(self, file: StorageFile, kind: str) -> tuple[BinaryIO, Path]:
+        """A new scratch file, open for writing, and the path to read it at.
+
+        For MCAP on Linux an anonymous file (no name, in the temporary folder) read through
+        ``/proc/self/fd``: the kernel frees it at any exit, a kill included.  Else a named
+        file in a private folder, removed by :meth:`close`, at exit, when Ctrl-C stops a read
+        of this container, and (a ``.db3``) as soon as the one connection to it is open."""
+        if file.storage == "mcap" and _PROC_FD.is_dir():  # sqlite resolves /proc links
+            out = tempfile.TemporaryFile()  # held until close()
+            self._held.append(out)
+            return out, _PROC_FD / str(out.fileno())
+        path = self._scratch_path(file, kind)
+        named = path.open("wb")
+        self._held.append(named)
+        return named, path
+
+    def _drop_scratch(self, out: BinaryIO, path: Path) -> None:
+        out.close()
+        if out in self._held:
+            self._held.remove(out)
+        if not str(path).startswith(str(_PROC_FD)):
+            path.unlink(missing_ok=True)
 
     def _scratch_path(self, file: StorageFile, kind: str) -> Path:
         if self._scratch is None:
@@ -275,10 +443,26 @@ class Ros2BagContainer:
 
     def close(self) -> None:
         """Remove the decompressed copies of compressed files, if any were made."""
+        for held in self._held:
+            held.close()
+        self._held.clear()
+        for con in self._kept.values():
+            con.release()
+        self._kept.clear()
         if self._scratch is not None:
             shutil.rmtree(self._scratch, ignore_errors=True)
             self._scratch = None
-            self._local.clear()
+        self._local.clear()
+
+    @contextlib.contextmanager
+    def _removing_scratch_on_interrupt(self) -> Iterator[None]:
+        """Within the block, Ctrl-C (or SIGTERM made the same) removes the scratch copies:
+        the CLI then leaves without finalising the interpreter."""
+        try:
+            yield
+        except KeyboardInterrupt:
+            self.close()
+            raise
 
     # -- topics ----------------------------------------------------------------------------
     def topics(self) -> tuple[TopicInfo, ...]:
@@ -290,7 +474,8 @@ class Ros2BagContainer:
             If there is no ``metadata.yaml`` and no storage file can be read.
         """
         if self._topics is None:
-            self._topics = self._gather_topics()
+            with self._removing_scratch_on_interrupt():
+                self._topics = self._gather_topics()
         return self._topics
 
     def _gather_topics(self) -> tuple[TopicInfo, ...]:
@@ -340,12 +525,16 @@ class Ros2BagContainer:
                 for line in inner.warnings:
                     self._warn(line)
         try:
-            with contextlib.closing(self._connect(file)) as con:
+            con = self._connect(file)
+        except sqlite3.Error as exc:
+            raise Damage(str(exc)) from exc
+        with contextlib.closing(con):
+            try:
                 rows = db_topics(con, file.path)
                 definitions = db_definitions(con)
                 summary = db_summary(con, [r.id for r in rows], not self._layout.has_metadata)
-        except sqlite3.Error as exc:
-            raise Damage(str(exc)) from exc
+            except sqlite3.Error as exc:
+                raise Damage(str(explained(con, exc))) from exc
         if not self._layout.has_metadata and any(summary[r.id][0] < 0 for r in rows):
             self._warn(
                 notice("damage.count_failed", "{file}: counting the messages failed",
@@ -432,22 +621,23 @@ class Ros2BagContainer:
         read = dict.fromkeys(wanted, 0)
         damaged: list[Notice] = []
         start = 0
-        for file, size in zip(self._layout.files, self._sizes, strict=True):
-            try:
-                if file.storage == "mcap":
-                    parts = self._mcap_batches(file, wanted, start)
-                else:
-                    parts = self._sqlite_batches(file, wanted, start, size, log_times)
-                for batch in parts:
-                    if self._layout.message_compressed:
-                        batch = self._decompressed(batch, file)
-                    read[batch.topic] += len(batch)
-                    yield batch
-            except (Damage, ImucharError) as exc:
-                damaged.append(self._failed(file, exc))
-                self._warn(damaged[-1])
-            start += size
-        self._account(read, damaged)
+        with self._removing_scratch_on_interrupt():
+            for file, size in zip(self._layout.files, self._sizes, strict=True):
+                try:
+                    if file.storage == "mcap":
+                        parts = self._mcap_batches(file, wanted, start)
+                    else:
+                        parts = self._sqlite_batches(file, wanted, start, size, log_times)
+                    for batch in parts:
+                        if self._layout.message_compressed:
+                            batch = self._decompressed(batch, file)
+                        read[batch.topic] += len(batch)
+                        yield batch
+                except (Damage, ImucharError) as exc:
+                    damaged.append(self._failed(file, exc))
+                    self._warn(damaged[-1])
+                start += size
+            self._account(read, damaged)
 
     def _account(self, read: dict[str, int], damaged: list[Notice]) -> None:
         """Warn what the damage cost; LogError if it cost every message asked for."""
@@ -484,12 +674,19 @@ class Ros2BagContainer:
                 self._warn(line)
 
     def _decompressed(self, batch: RawBatch, file: StorageFile) -> RawBatch:
-        data, kept = _decompress([batch.message(i) for i in range(len(batch))])
-        if kept.size < len(batch):
+        data, kept, bombs = _decompress([batch.message(i) for i in range(len(batch))])
+        if kept.size + bombs < len(batch):
             self._warn(
                 notice("damage.decompression", "{file}: {topic}: {count} messages did not "
                        "zstd-decompress and were dropped", file=str(file.path),
-                       topic=batch.topic, count=len(batch) - kept.size)
+                       topic=batch.topic, count=len(batch) - kept.size - bombs)
+            )  # fmt: skip
+        if bombs:
+            self._warn(
+                notice("damage.decompression", "{file}: {topic}: {count} messages inflate past "
+                       "{ratio} times their size (or {most} bytes), far more than any IMU "
+                       "message, and were dropped", file=str(file.path), topic=batch.topic,
+                       count=bombs, ratio=MESSAGE_RATIO, most=MAX_MESSAGE_BYTES)
             )  # fmt: skip
         sizes = np.fromiter(map(len, data), dtype=np.int64, count=len(data))
         buffer = np.frombuffer(b"".join(data), dtype=np.uint8)
@@ -508,7 +705,7 @@ class Ros2BagContainer:
             try:
                 names = {t.id: t.name for t in db_topics(con, file.path) if t.name in wanted}
             except sqlite3.Error as exc:
-                raise Damage(str(exc)) from exc
+                raise Damage(str(explained(con, exc))) from exc
             if not names:
                 return
             try:  # every row (7 ms where counting the wanted ones scans them, 140 ms): the
@@ -516,11 +713,20 @@ class Ros2BagContainer:
                 (total,) = con.execute("SELECT count(*) FROM messages").fetchone()
             except sqlite3.Error:  # a damaged file
                 total = 0
-            rows = 0
+            rows = kept = dropped = 0
             for page in self._pages(con, file, tuple(names), log_times):
-                rows += len(page)
+                rows += len(page) + page.dropped
+                kept += len(page)
+                dropped += page.dropped
                 done = min(rows * size // total, size) if total else 0
                 yield from split_page(page, names, start + done)
+            if dropped:
+                said = (f"{dropped} message(s) whose data is not a blob or whose time is not "
+                        "an integer (the file's columns are not rosbag2's)")  # fmt: skip
+                if not kept:
+                    raise Damage(said)
+                self._warn(notice("damage.rows", "{file}: {problem} were left out",
+                                  file=str(file.path), problem=said))  # fmt: skip
 
     def _pages(
         self,
@@ -535,24 +741,27 @@ class Ros2BagContainer:
         columns = f"{stamps}data" if single else f"topic_id, {stamps}data"
         where = "topic_id = ?" if single else f"topic_id IN ({', '.join('?' * len(ids))})"
         query = f"SELECT {columns} FROM messages WHERE {where} ORDER BY id LIMIT -1 OFFSET ?"
-        done = 0  # rows yielded so far
+        done = 0  # rows read so far (yielded or left out)
         while True:
             try:
                 cursor = con.execute(query, (*ids, done))
-                while page := fetch_page(cursor, self._page_rows, single, log_times):
+                while (page := fetch_page(cursor, self._page_rows, single, log_times)) is not None:
                     yield page
-                    done += len(page)
+                    done += len(page) + page.dropped
                 return
             except sqlite3.Error as exc:
-                problem: sqlite3.Error | None = exc
+                problem: sqlite3.Error | None = explained(con, exc)
+            if isinstance(problem, StepsExceeded):
+                raise Damage(str(problem))
             # fetchmany dropped the rows it had fetched: get them again one by one.
             rows, problem = rows_until_error(con, query, (*ids, done), self._page_rows)
             if rows:
                 page = Page.of(rows, single, log_times)
                 yield page
-                done += len(page)
+                done += len(page) + page.dropped
             if problem is None and not rows:
                 return
             if problem is not None:
+                problem = explained(con, problem)
                 at = f"after {done} messages" if done else "before the first message"
                 raise Damage(f"{problem} {at}; the rest of the file is lost")

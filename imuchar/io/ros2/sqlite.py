@@ -19,11 +19,84 @@ from imuchar.io.messages import RawBatch, normalise_type
 
 _I64 = npt.NDArray[np.int64]
 
+#: The virtual-machine steps a connection may take per byte of its file (and at least
+#: :data:`MIN_STEPS`): every query of a rosbag2 file reads each row a few times, about 0.3
+#: steps a byte; a schema that makes a query endless (a view with a recursive CTE passed off
+#: as a table) is stopped there.
+STEPS_PER_BYTE = 200
+MIN_STEPS = 20_000_000
+_CHECK_EVERY = 10_000  # steps between two calls of the progress handler
+#: The longest string or blob a query may make: an IMU message is a few hundred bytes, a
+#: message definition a few kB; sqlite's own default is 1 GB.
+MAX_VALUE_BYTES = 1 << 20
+#: The most topics a bag may have (issue 21: a bag of 10^5 topics took minutes).
+MAX_TOPICS = 10_000
 
-def open_db(path: Path, journaled: bool = False) -> sqlite3.Connection:
-    """A read-only connection; unless ``journaled``, one that ignores locks and journals."""
+
+class StepsExceeded(sqlite3.OperationalError):
+    """A query that took more steps than its file can need."""
+
+
+class _Budget:
+    """The progress handler of a connection: aborts a query past ``limit`` steps."""
+
+    def __init__(self, limit: int) -> None:
+        self.limit, self.steps, self.spent = limit, 0, False
+
+    def __call__(self) -> int:
+        self.steps += _CHECK_EVERY
+        self.spent = self.steps > self.limit
+        return int(self.spent)
+
+
+class Connection(sqlite3.Connection):
+    """A connection with a budget of steps (:data:`STEPS_PER_BYTE`)."""
+
+    budget: _Budget
+    kept = False  # held by its container: close() leaves it open, release() closes it
+
+    def close(self) -> None:
+        if not self.kept:
+            super().close()
+
+    def release(self) -> None:
+        super().close()
+
+    def execute(self, sql: str, parameters: Any = (), /) -> sqlite3.Cursor:
+        try:
+            return super().execute(sql, parameters)
+        except sqlite3.OperationalError as exc:
+            exceeded = self.exceeded()
+            if exceeded is None:
+                raise
+            raise exceeded from exc
+
+    def exceeded(self) -> StepsExceeded | None:
+        """The error to give if the budget is spent (an interrupted query), else None."""
+        if not self.budget.spent:
+            return None
+        return StepsExceeded(
+            f"a query took more than {self.budget.limit:,} steps, more than a rosbag2 file "
+            "of this size can need (its schema is not rosbag2's)"
+        )
+
+
+def open_db(path: Path, journaled: bool = False) -> Connection:
+    """A read-only connection; unless ``journaled``, one that ignores locks and journals.
+
+    The file is untrusted: functions of its schema (views, triggers, generated columns) are
+    refused where sqlite can tell (``trusted_schema`` off), a value may be at most
+    :data:`MAX_VALUE_BYTES`, and the connection's queries together at most
+    :data:`STEPS_PER_BYTE` steps a byte of the file.
+    """
     mode = "?mode=ro" if journaled else "?mode=ro&immutable=1"
-    con = sqlite3.connect(path.resolve().as_uri() + mode, uri=True)
+    where = path if path.is_absolute() else path.resolve()  # /proc/self/fd/N: not resolved
+    con = sqlite3.connect(where.as_uri() + mode, uri=True, factory=Connection)
+    assert isinstance(con, Connection)
+    con.budget = _Budget(max(MIN_STEPS, STEPS_PER_BYTE * path.stat().st_size))
+    con.set_progress_handler(con.budget, _CHECK_EVERY)
+    con.setlimit(sqlite3.SQLITE_LIMIT_LENGTH, MAX_VALUE_BYTES)
+    con.execute("PRAGMA trusted_schema = OFF")
     # Without this, sqlite refuses a file shorter than its header says (a cut file) outright;
     # with it, the pages that are there can be read.  Nothing is written through a read-only
     # connection.
@@ -76,17 +149,56 @@ class DbTopic:
     encoding: str
 
 
+def _tables(con: sqlite3.Connection) -> list[str]:
+    """The names of the file's tables, as sqlite sees them (``sqlite_master`` says what its
+    rows say, which a crafted file sets at will: a view with type 'table')."""
+    rows = con.execute(
+        "SELECT name FROM pragma_table_list WHERE schema = 'main' AND type = 'table' "
+        "AND name NOT LIKE 'sqlite%' ORDER BY name LIMIT 11"
+    )
+    return [str(row[0]) for row in rows]
+
+
 def db_topics(con: sqlite3.Connection, path: Path) -> tuple[DbTopic, ...]:
-    """The rows of the ``topics`` table.  Raises LogFormatError if it is not a rosbag2 db."""
-    tables = {row[0] for row in con.execute("SELECT name FROM sqlite_master WHERE type='table'")}
-    if not {"messages", "topics"} <= tables:
+    """The rows of the ``topics`` table.  Raises LogFormatError if it is not a rosbag2 db
+    (its tables are not tables, its ``messages`` has generated columns) or has more than
+    :data:`MAX_TOPICS` topics."""
+    tables = _tables(con)
+    if not {"messages", "topics"} <= set(tables):
+        shown = ", ".join(tables[:10]) + (" and more" if len(tables) > 10 else "")
         raise LogFormatError(
             f"{path}: an SQLite database without the rosbag2 tables messages "
-            f"and topics (it has {', '.join(sorted(tables)) or 'none'}); "
-            "give a rosbag2 .db3"
+            f"and topics (it has {shown or 'none'}); give a rosbag2 .db3"
         )
-    rows = con.execute("SELECT id, name, type, serialization_format FROM topics ORDER BY id")
-    return tuple(DbTopic(int(i), str(n), normalise_type(str(t)), str(e)) for i, n, t, e in rows)
+    generated = con.execute(
+        "SELECT name FROM pragma_table_xinfo('messages') WHERE hidden IN (2, 3) LIMIT 1"
+    ).fetchone()
+    if generated is not None:
+        raise LogFormatError(
+            f"{path}: its messages table computes a column ({str(generated[0])[:50]!r}) "
+            "instead of storing it, which rosbag2 never does; give a rosbag2 .db3"
+        )
+    rows = con.execute(
+        "SELECT id, name, type, serialization_format FROM topics ORDER BY id LIMIT ?",
+        (MAX_TOPICS + 1,),
+    ).fetchall()
+    if len(rows) > MAX_TOPICS:
+        (total,) = con.execute("SELECT count(*) FROM topics").fetchone()
+        raise LogFormatError(
+            f"{path}: {total:,} topics, more than the {MAX_TOPICS:,} imuchar reads in a "
+            "bag; record the IMU in a bag of fewer topics"
+        )
+    try:
+        return tuple(DbTopic(int(i), str(n), normalise_type(str(t)), str(e)) for i, n, t, e in rows)
+    except (TypeError, ValueError) as exc:
+        raise LogFormatError(
+            f"{path}: a topic id that is not a number ({exc}); give a rosbag2 .db3"
+        ) from exc
+
+
+def explained(con: sqlite3.Connection, exc: sqlite3.Error) -> sqlite3.Error:
+    """``exc``, or what it stands for: a query stopped because the budget was spent."""
+    return (con.exceeded() if isinstance(con, Connection) else None) or exc
 
 
 def db_definitions(con: sqlite3.Connection) -> dict[str, str]:
@@ -119,7 +231,7 @@ def db_summary(
             ).fetchall()
             found = {int(t): (int(n), int(lo), int(hi)) for t, n, lo, hi in rows}
             return {i: found.get(i, (0, None, None)) for i in ids}
-        except sqlite3.Error:
+        except (sqlite3.Error, TypeError, ValueError):  # damage, or stamps that are not numbers
             if not indexed:
                 return {i: (-1, None, None) for i in ids}
     summary: dict[int, tuple[int, int | None, int | None]] = {}
@@ -133,7 +245,7 @@ def db_summary(
                     (topic_id,),
                 ).fetchone()
                 ends.append(int(row[0]) if row else None)
-            except sqlite3.Error:
+            except (sqlite3.Error, TypeError, ValueError):
                 ends.append(None)
         summary[topic_id] = (-1, ends[0], ends[1])
     return summary
@@ -186,13 +298,25 @@ class Page:
     buffer: npt.NDArray[np.uint8]
     offsets: _I64
     sizes: _I64
+    dropped: int = 0  # rows left out: their data is not a blob, or their time not a number
 
     def __len__(self) -> int:
         return int(self.sizes.size)
 
     @classmethod
     def of(cls, rows: list[Any], single: bool, log_times: bool = True) -> Page:
-        """Rows ``([topic_id,] [timestamp,] data)``; without ``log_times`` they are zero."""
+        """Rows ``([topic_id,] [timestamp,] data)``; without ``log_times`` they are zero.
+
+        Rows whose data is not a blob (text, a number, NULL: the column's type is whatever
+        the file says) or whose log time is not an integer are left out and counted in
+        :attr:`dropped`."""
+        read = len(rows)
+        if not all(type(row[-1]) is bytes for row in rows) or (
+            log_times and not all(type(row[-2]) is int for row in rows)
+        ):
+            rows = [
+                r for r in rows if type(r[-1]) is bytes and (not log_times or type(r[-2]) is int)
+            ]
         n = len(rows)
         data = list(map(itemgetter(-1), rows))
         if log_times:
@@ -202,7 +326,7 @@ class Page:
         topic_ids = None if single else np.fromiter(map(itemgetter(0), rows), np.int64, count=n)
         sizes = np.fromiter(map(len, data), dtype=np.int64, count=n)
         buffer = np.frombuffer(b"".join(data), dtype=np.uint8)
-        return cls(topic_ids, log, buffer, offsets_of(sizes), sizes)
+        return cls(topic_ids, log, buffer, offsets_of(sizes), sizes, read - n)
 
 
 def split_page(page: Page, names: dict[int, str], position: int) -> Iterator[RawBatch]:

@@ -1,0 +1,247 @@
+"""ROS 2 bags and ``imuchar info`` made to hurt: zstd bombs per message and per file, SQLite
+schemas that make a query endless or hand back what is not a blob, metadata.yaml that lies
+or explodes, bags of very many topics (issue 21)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+import zstandard
+
+from tests.hostile.harness import run
+from tests.hostile.ros2_files import IMU, SCHEMA, T0_NS, bag, db3, imu_rows, metadata, zstd_rle
+
+Make = Callable[[Path], Path]
+GB = 1 << 30
+
+
+def _stamps(n: int = 300) -> list[int]:
+    return [T0_NS + k * 10_000_000 + 1_000_000 for k in range(n)]
+
+
+def _zstd_rows(change: Callable[[int, bytes], bytes]) -> list[tuple[int, int, object]]:
+    z = zstandard.ZstdCompressor()
+    return [
+        (1, t, change(k, z.compress(d)))
+        for k, (t, d) in enumerate(zip(_stamps(), imu_rows(300), strict=True))
+    ]
+
+
+# -- per-message zstd: some messages bombs, the others read --------------------------------
+def _message_bag(change: Callable[[int, bytes], bytes]) -> Make:
+    return lambda folder: bag(folder / "bag", _zstd_rows(change), mode="message")
+
+
+PARTLY_BOMBED = {
+    "message-zstd-rle-2GB-without-size": lambda k, d: zstd_rle(2 * GB) if k == 5 else d,
+    "message-zstd-rle-1GB-declared": lambda k, d: zstd_rle(GB, declared=GB) if k == 7 else d,
+    "message-zstd-declares-2^60-holds-1MB": (
+        lambda k, d: zstd_rle(1 << 20, declared=1 << 60) if k == 9 else d
+    ),
+    "message-zstd-every-tenth-64MB": lambda k, d: zstd_rle(64 << 20) if k % 10 == 0 else d,
+    "message-zstd-just-past-the-bound": lambda k, d: zstd_rle(70_000) if k == 3 else d,
+    "message-zstd-truncated-frame": lambda k, d: d[: len(d) // 2] if k == 4 else d,
+    "message-not-zstd": lambda k, d: b"\x00" * 40 if k == 4 else d,
+}
+
+
+@pytest.mark.parametrize("change", PARTLY_BOMBED.values(), ids=PARTLY_BOMBED.keys())
+def test_a_bomb_message_is_dropped_and_the_rest_read(
+    change: Callable[[int, bytes], bytes], tmp_path: Path
+) -> None:
+    folder = _message_bag(change)(tmp_path)
+    result = run(["info", folder], tmp_path, expect_success=True)
+    assert "/imu/data (header.stamp)" in result.stdout
+    assert "dropped" in result.stderr and "lost" in result.stderr
+
+
+ALL_BOMBED = {
+    "message-zstd-all-bombs-256MB": lambda k, d: zstd_rle(256 << 20),
+    "message-zstd-all-declare-2^62": lambda k, d: zstd_rle(100, declared=1 << 62),
+    "message-zstd-all-skippable-frames": lambda k, d: b"\x50\x2a\x4d\x18\x04\x00\x00\x00abcd",
+}
+
+
+@pytest.mark.parametrize("change", ALL_BOMBED.values(), ids=ALL_BOMBED.keys())
+def test_a_bag_of_bomb_messages_is_one_error(
+    change: Callable[[int, bytes], bytes], tmp_path: Path
+) -> None:
+    folder = _message_bag(change)(tmp_path)
+    result = run(["allan", folder], tmp_path)
+    assert result.code == 1
+    assert "bag" in result.stderr
+
+
+# -- file-level zstd: bounded scratch, nothing left ----------------------------------------
+def _file_bag(data: bytes, storage: str = "sqlite3") -> Make:
+    def make(folder: Path) -> Path:
+        bag = folder / "bag"
+        bag.mkdir()
+        name = "bag.db3.zstd" if storage == "sqlite3" else "bag.mcap.zstd"
+        (bag / name).write_bytes(data)
+        metadata(bag, files=[name], storage=storage, mode="file")
+        return bag
+
+    return make
+
+
+def _db3_bytes(folder: Path, **options: object) -> bytes:
+    path = db3(folder / "plain.db3", **options)  # type: ignore[arg-type]
+    data = path.read_bytes()
+    path.unlink()
+    return data
+
+
+FILE_BOMBS = {
+    "file-zstd-db3-rle-3GB-without-size": lambda f: _file_bag(zstd_rle(3 * GB))(f),
+    "file-zstd-db3-declares-2^50": lambda f: _file_bag(zstd_rle(1000, declared=1 << 50))(f),
+    "file-zstd-db3-rle-2GB-declared": lambda f: _file_bag(zstd_rle(2 * GB, declared=2 * GB))(f),
+    "file-zstd-mcap-rle-3GB": lambda f: _file_bag(zstd_rle(3 * GB), "mcap")(f),
+    "file-zstd-db3-then-a-3GB-frame": lambda f: _file_bag(
+        zstandard.ZstdCompressor().compress(_db3_bytes(f)) + zstd_rle(3 * GB)
+    )(f),
+    "file-zstd-not-zstd": lambda f: _file_bag(b"\x28\xb5\x2f\xfd" + b"\xff" * 5000)(f),
+    "file-zstd-empty": lambda f: _file_bag(b"")(f),
+}
+
+
+@pytest.mark.parametrize("make", FILE_BOMBS.values(), ids=FILE_BOMBS.keys())
+def test_a_file_compressed_bomb_is_refused_within_bounds(make: Make, tmp_path: Path) -> None:
+    folder = make(tmp_path)
+    result = run(["allan", folder], tmp_path)
+    assert result.code == 1
+    assert "bag" in result.stderr.splitlines()[-1]
+
+
+def test_a_file_compressed_db3_cut_short_gives_its_messages(tmp_path: Path) -> None:
+    whole = zstandard.ZstdCompressor().compress(_db3_bytes(tmp_path))
+    folder = _file_bag(whole[: len(whole) * 9 // 10])(tmp_path)
+    result = run(["info", folder], tmp_path, expect_success=True)
+    assert "zstd decompression stopped" in result.stderr
+    assert "cut short" in result.stderr
+
+
+# -- .db3 schemas and columns --------------------------------------------------------------
+_ENDLESS = (
+    "WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL SELECT x + 1 FROM c) "
+    f"SELECT x AS id, 1 AS topic_id, {T0_NS} + x AS timestamp, x'00' AS data FROM c"
+)
+_AS_TABLE = (
+    "PRAGMA writable_schema = ON; UPDATE sqlite_master SET type = 'table' WHERE name = '{}';"
+)
+
+
+def _schema(replace: str, by: str) -> str:
+    assert replace in SCHEMA
+    return SCHEMA.replace(replace, by).replace(
+        "CREATE INDEX timestamp_idx ON messages (timestamp ASC);", ""
+    )
+
+
+_MESSAGES = (
+    "CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,\n"
+    "    timestamp INTEGER NOT NULL, data BLOB NOT NULL);"
+)
+_TOPICS = "CREATE TABLE topics("
+
+
+def _lone(rows: object = None, **options: object) -> Make:
+    def make(folder: Path) -> Path:
+        bag = folder / "bag"
+        bag.mkdir()
+        db3(bag / "bag.db3", rows=rows, **options)  # type: ignore[arg-type]
+        return bag
+
+    return make
+
+
+SCHEMAS = {
+    "db3-messages-a-recursive-view-as-table": _lone(
+        [], schema=_schema(_MESSAGES, f"CREATE VIEW messages AS {_ENDLESS};"),
+        extra=_AS_TABLE.format("messages"),
+    ),
+    "db3-messages-a-recursive-view": _lone(
+        [], schema=_schema(_MESSAGES, f"CREATE VIEW messages AS {_ENDLESS};")
+    ),
+    "db3-topics-a-recursive-view-as-table": _lone(
+        schema=SCHEMA.replace(_TOPICS, "CREATE TABLE t0(").replace(
+            "CREATE INDEX", "CREATE VIEW topics AS WITH RECURSIVE c(x) AS (SELECT 1 UNION ALL "
+            f"SELECT x + 1 FROM c) SELECT x AS id, '/imu/data' AS name, '{IMU}' AS type, 'cdr' "
+            "AS serialization_format FROM c; CREATE INDEX"
+        ),
+        topics=[], extra=_AS_TABLE.format("topics"),
+    ),
+    "db3-data-a-generated-zeroblob": _lone(
+        [], schema=_schema("data BLOB NOT NULL", "d BLOB, data BLOB AS (zeroblob(900000))"),
+        extra="WITH RECURSIVE k(x) AS (SELECT 0 UNION ALL SELECT x + 1 FROM k WHERE x < 299) "
+        f"INSERT INTO messages (topic_id, timestamp) SELECT 1, {T0_NS} + x * 10000000 FROM k;",
+    ),
+    "db3-data-text": _lone([(1, t, "not a blob") for t in _stamps()]),
+    "db3-data-integer": _lone([(1, t, 12345) for t in _stamps()]),
+    "db3-data-real": _lone([(1, t, 1.5) for t in _stamps()]),
+    "db3-topic-id-text": _lone(
+        schema=SCHEMA.replace("id INTEGER PRIMARY KEY, name", "id, name"),
+        topics=[("one", "/imu/data", IMU)],
+    ),
+    "db3-no-messages-table": _lone(schema=SCHEMA.replace("messages", "other"), rows=[]),
+    "db3-100000-topics": _lone(topics=[(i, f"/t{i}", "std_msgs/msg/String")
+                                       for i in range(1, 100_001)]),
+    "db3-10001-imu-topics": _lone(topics=[(i, f"/imu{i}", IMU) for i in range(1, 10_002)]),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("make", SCHEMAS.values(), ids=SCHEMAS.keys())
+def test_a_db3_that_is_not_rosbag2s_is_one_error(make: Make, tmp_path: Path) -> None:
+    folder = make(tmp_path)
+    result = run(["allan", folder], tmp_path)
+    assert result.code == 1
+    assert "bag" in result.stderr.splitlines()[-1]
+
+
+def test_log_times_that_are_text_are_one_error(tmp_path: Path) -> None:
+    folder = _lone([(1, "soon", d) for d in imu_rows(300)])(tmp_path)
+    result = run(["allan", "--time", "log", folder], tmp_path)
+    assert "whose time is not an integer" in result.stderr.splitlines()[-1]
+
+
+INFO_SAYS = {  # what info says, and whether it still lists the topics (exit 0)
+    "db3-messages-a-recursive-view-as-table": ("without the rosbag2 tables", False),
+    "db3-data-text": ("300 message(s) whose data is not a blob", True),
+    "db3-data-a-generated-zeroblob": ("computes a column", False),
+    "db3-100000-topics": ("100,000 topics, more than the 10,000", False),
+}
+
+
+@pytest.mark.parametrize("name", INFO_SAYS)
+def test_info_says_what_is_wrong_with_a_db3(name: str, tmp_path: Path) -> None:
+    folder = SCHEMAS[name](tmp_path)
+    says, lists = INFO_SAYS[name]
+    result = run(["info", folder], tmp_path, expect_success=lists)
+    assert says in result.stdout + result.stderr
+
+
+def _many_imu_topics(n: int) -> Make:
+    return _lone(topics=[(i, f"/imu{i}", IMU) for i in range(1, n + 1)])
+
+
+def test_info_reads_a_bag_of_2000_imu_topics_once(tmp_path: Path) -> None:
+    result = run(["info", _many_imu_topics(2000)(tmp_path)], tmp_path, expect_success=True)
+    assert "2000 topic(s)" in result.stdout and "... and 1900 more topic(s)" in result.stdout
+    assert "/imu1 (header.stamp): 300 samples" in result.stdout
+    assert result.seconds < 5
+
+
+def test_info_of_10001_topics_is_one_error(tmp_path: Path) -> None:
+    result = run(["info", _many_imu_topics(10_001)(tmp_path)], tmp_path)
+    assert "10,001 topics, more than the 10,000" in result.stderr
+
+
+def test_a_db3_with_some_rows_not_blobs_gives_the_others(tmp_path: Path) -> None:
+    rows = [(1, t, "text" if k % 10 == 0 else d)
+            for k, (t, d) in enumerate(zip(_stamps(), imu_rows(300), strict=True))]  # fmt: skip
+    folder = _lone(rows)(tmp_path)
+    result = run(["info", folder], tmp_path, expect_success=True)
+    assert "30 message(s) whose data is not a blob" in result.stderr
+    assert "270 samples" in result.stdout
