@@ -8,11 +8,13 @@ summaries: the terms with their sigmas and the curves, not the samples.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -188,13 +190,52 @@ def analyse_logs(
             if on_done:
                 on_done(results[job.label])
     else:
-        from concurrent.futures import ProcessPoolExecutor, as_completed
-
-        with ProcessPoolExecutor(max_workers=min(jobs, len(work))) as pool:
-            futures = {pool.submit(_run, job): job for job in work}
-            for future in as_completed(futures):
-                summary = future.result()
-                results[summary.label] = summary
-                if on_done:
-                    on_done(summary)
+        for summary in _in_workers(work, min(jobs, len(work))):
+            results[summary.label] = summary
+            if on_done:
+                on_done(summary)
     return Comparison(tuple(results[n] for n in tags), dataclasses.asdict(options))
+
+
+def _in_workers(work: Sequence[_Job], workers: int) -> Iterator[LogSummary]:
+    """Each job's summary, in completion order, from a pool of ``workers`` processes that die
+    with this one: in its process group, killed here when this process leaves the pool by
+    any exception (Ctrl-C, SIGTERM, an error), and on Linux killed by the kernel if this
+    process dies outright (:func:`imuchar.app.forked.die_with_parent`)."""
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    pool = ProcessPoolExecutor(
+        max_workers=workers, initializer=_worker_start, initargs=(os.getpid(),)
+    )
+    try:
+        futures = [pool.submit(_run, job) for job in work]
+        for future in as_completed(futures):
+            yield future.result()
+    except BaseException:
+        _end_workers(pool)
+        raise
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _worker_start(parent: int) -> None:
+    """In each worker: Ctrl-C and SIGTERM are the parent's to handle (it ends the workers),
+    and the worker dies with the parent."""
+    import signal
+
+    from imuchar.app.forked import die_with_parent
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    die_with_parent(parent)
+
+
+def _end_workers(pool: Any) -> None:
+    """Kill the pool's worker processes and reap them (the pool would wait for their jobs)."""
+    processes = list(dict(getattr(pool, "_processes", None) or {}).values())
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.kill()
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.join(5.0)

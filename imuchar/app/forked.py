@@ -11,13 +11,15 @@ Only where a fork is safe: Linux (on macOS the system libraries are not fork-saf
 process with no other Python thread.  numpy's OpenBLAS keeps a pool of threads of its own; it
 stops them in its ``pthread_atfork`` handler, which is why Python's warning about forking a
 multi-threaded process (3.12 and later; it counts the OpenBLAS threads) is silenced here.
-Ctrl-C stops and reaps every copy; a copy whose parent is killed outright finishes its piece,
-finds its pipe closed and exits.
+Ctrl-C (and SIGTERM, which the CLI raises as Ctrl-C) stops and reaps every copy.  A copy is
+in its parent's process group, and on Linux asks the kernel to kill it when its parent dies
+(``PR_SET_PDEATHSIG``): a parent killed outright (SIGKILL) leaves no copy running.
 """
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import fcntl
 import mmap
 import os
@@ -34,7 +36,14 @@ from typing import Any, NoReturn, TypeVar
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["COPY_BUDGET_BYTES", "MIN_SAMPLES", "can_fork", "in_parallel", "shared_empty"]
+__all__ = [
+    "COPY_BUDGET_BYTES",
+    "MIN_SAMPLES",
+    "can_fork",
+    "die_with_parent",
+    "in_parallel",
+    "shared_empty",
+]
 
 #: What the copies may add to the peak memory together (the analysis adds a quarter of the
 #: log's arrays to it: :func:`imuchar.analysis._pieces`); callers use fewer copies, or none,
@@ -113,6 +122,21 @@ def in_parallel(parts: Sequence[Callable[[], T]], *, fork: bool = True) -> list[
     return [part() if got is _LOST else got for part, got in zip(parts, results, strict=True)]
 
 
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def die_with_parent(parent: int) -> None:
+    """In a child process: be killed (SIGKILL) when the parent ``parent`` ends, however it
+    ends (Linux's ``PR_SET_PDEATHSIG``; elsewhere nothing is asked).  If the parent is gone
+    already, end now."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError, TypeError):
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+    if os.getppid() != parent:  # it died before the request was made
+        os._exit(1)
+
+
 def shared_empty(shape: int | tuple[int, ...], dtype: npt.DTypeLike) -> npt.NDArray[Any]:
     """An uninitialised array in memory shared with the copies forked after it is made
     (an anonymous shared mapping): what a copy writes there, this process sees.  Its pages
@@ -140,8 +164,9 @@ class _Copy:
 
 @contextlib.contextmanager
 def _no_interrupts() -> Iterator[None]:
-    """Hold Ctrl-C (SIGINT) back until the block is done; it is raised right after."""
-    held = {signal.SIGINT}
+    """Hold Ctrl-C (SIGINT) and SIGTERM back until the block is done; they are raised right
+    after."""
+    held = {signal.SIGINT, signal.SIGTERM}
     signal.pthread_sigmask(signal.SIG_BLOCK, held)
     try:
         yield
@@ -160,6 +185,7 @@ def _start(part: Callable[[], Any], others: list[int]) -> _Copy | None:
         made += [read_fd, write_fd]
         with contextlib.suppress(AttributeError, OSError):  # fewer trips for large results
             fcntl.fcntl(write_fd, fcntl.F_SETPIPE_SZ, _PIPE_BYTES)
+        parent = os.getpid()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DeprecationWarning)  # OpenBLAS: see above
             pid = os.fork()
@@ -170,18 +196,21 @@ def _start(part: Callable[[], Any], others: list[int]) -> _Copy | None:
     if pid == 0:  # the copy: never returns into the caller's frames
         for fd in [read_fd, *others]:
             os.close(fd)
-        _child(part, write_fd)
+        _child(part, write_fd, parent)
     os.close(write_fd)
     return _Copy(pid, read_fd)
 
 
-def _child(work: Callable[[], Any], fd: int) -> NoReturn:
+def _child(work: Callable[[], Any], fd: int, parent: int) -> NoReturn:
     """Run ``work`` and send its result up the pipe (its arrays as raw bytes after the
-    pickle); end the process without cleaning up."""
+    pickle); end the process without cleaning up, and with ``parent`` if it ends first."""
     status = 1
     try:
-        signal.signal(signal.SIGINT, signal.SIG_DFL)  # Ctrl-C: the parent reports it
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})  # held by _no_interrupts
+        for sig in (signal.SIGINT, signal.SIGTERM):  # the parent reports them
+            signal.signal(sig, signal.SIG_DFL)
+        die_with_parent(parent)
+        held = {signal.SIGINT, signal.SIGTERM}
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, held)  # held by _no_interrupts
         try:
             buffers: list[pickle.PickleBuffer] = []
             head = pickle.dumps(work(), protocol=5, buffer_callback=buffers.append)

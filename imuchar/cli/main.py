@@ -3,7 +3,9 @@ library inside its function, so that ``imuchar --help`` does not load numpy's fr
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import sys
 from typing import Any
 
@@ -11,6 +13,64 @@ import click
 
 from imuchar import __version__
 from imuchar.errors import ImucharError, OptionError, caused_by_interrupt
+
+#: The exit status of a run ended by SIGINT (Ctrl-C) or SIGTERM: 128 and the signal's number,
+#: as a shell shows a process the signal killed.
+INTERRUPTED, TERMINATED = 128 + signal.SIGINT, 128 + signal.SIGTERM
+_received: list[int] = []  # the signals that ended the run (SIGTERM is raised as an interrupt)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised as a KeyboardInterrupt so that it takes Ctrl-C's way out: every output
+    left complete or as it was, temporary files and scratch folders removed, child processes
+    ended (exit status :data:`TERMINATED`)."""
+
+
+def _terminate(signum: int, frame: object) -> None:
+    _received.append(signum)
+    raise Terminated("terminated")
+
+
+def _interrupted_status() -> int:
+    return TERMINATED if signal.SIGTERM in _received else INTERRUPTED
+
+
+def _escape(exc: BaseException, ctx: click.Context) -> str | None:
+    """The one-line message of an exception that a bad input raises out of a library
+    (memory, nesting, encoding, CSV, SQLite, Arrow), or None for any other (a bug: its
+    traceback is shown).  Decided by the exception's type alone."""
+    from imuchar.cli.options import inputs_read
+
+    files = inputs_read(ctx)
+    more = f" (and {len(files) - 3} more)" if len(files) > 3 else ""
+    where = (
+        "the input" if not files else files[0] if len(files) == 1
+        else f"one of {', '.join(files[:3])}{more}"
+    )  # fmt: skip
+    detail = " ".join(str(exc).split())[:200] or type(exc).__name__
+    if isinstance(exc, MemoryError):
+        return (
+            f"{where}: not enough memory to read it (it may be damaged, or made to inflate "
+            "beyond its size); check the file, or free memory and try again"
+        )
+    if isinstance(exc, RecursionError):
+        return f"{where}: nested too deeply to read (damaged or crafted); check the file"
+    if isinstance(exc, UnicodeDecodeError):
+        return (
+            f"{where}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at position "
+            f"{exc.start}); save it as UTF-8"
+        )
+    csv, sqlite3 = sys.modules.get("csv"), sys.modules.get("sqlite3")
+    if csv is not None and isinstance(exc, csv.Error):
+        return f"{where}: cannot read it as CSV ({detail}); check that it is a CSV log"
+    if sqlite3 is not None and isinstance(exc, sqlite3.Error):
+        return (
+            f"{where}: its SQLite database cannot be read ({detail}); the .db3 file is damaged "
+            "or not a ROS 2 bag's"
+        )
+    if any(k.__module__.startswith("pyarrow") for k in type(exc).__mro__):
+        return f"{where}: cannot read it as Parquet ({detail}); the file is damaged"
+    return None
 
 
 class _Group(click.Group):
@@ -39,7 +99,7 @@ class _Group(click.Group):
             sys.exit(exc.exit_code)
         except click.Abort:
             click.echo("imuchar: interrupted", err=True)
-            sys.exit(130)
+            sys.exit(_interrupted_status())
         sys.exit(code if isinstance(code, int) else 0)
 
     def invoke(self, ctx: click.Context) -> object:
@@ -53,14 +113,23 @@ class _Group(click.Group):
             sys.exit(2 if isinstance(exc, OptionError) else 1)
         except KeyboardInterrupt as exc:  # a ReadInterrupted says how far the read got
             click.echo(f"imuchar: {str(exc) or 'interrupted'}", err=True)
-            sys.exit(130)
+            sys.exit(_interrupted_status())
         except ImportError as exc:
             # Ctrl-C while an extension module initialises (matplotlib's, for --plot) comes
             # out as "ImportError: initialization failed" chained to the KeyboardInterrupt.
             if not caused_by_interrupt(exc):
                 raise
             click.echo("imuchar: interrupted", err=True)
-            sys.exit(130)
+            sys.exit(_interrupted_status())
+        except (MemoryError, RecursionError, Exception) as exc:
+            if caused_by_interrupt(exc):
+                click.echo("imuchar: interrupted", err=True)
+                sys.exit(_interrupted_status())
+            message = _escape(exc, ctx)
+            if message is None:
+                raise  # a bug: its traceback
+            click.echo(f"imuchar: error: {message}", err=True)
+            sys.exit(1)
 
 
 @click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
@@ -90,15 +159,21 @@ _register()
 
 
 def main() -> None:
-    """Entry point of the ``imuchar`` console script."""
+    """Entry point of the ``imuchar`` console script.
+
+    SIGTERM is handled as Ctrl-C is (the same clean-up), with exit status 143 (130 for
+    Ctrl-C).
+    """
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         cli(prog_name="imuchar")
     except SystemExit as exc:
-        if exc.code != 130:
+        if exc.code not in (INTERRUPTED, TERMINATED):
             raise
         # Interrupted: the outputs are settled (each is written or removed as the interrupt
         # passed through it).  Leave without finalising the interpreter: an extension module
         # cut short in its initialisation can abort there (SIGABRT, seen once in the kill test).
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(130)
+        with contextlib.suppress(OSError, ValueError):
+            sys.stdout.flush()
+            sys.stderr.flush()
+        os._exit(int(exc.code))

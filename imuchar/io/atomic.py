@@ -84,10 +84,8 @@ def write_failed(target: str | os.PathLike[str], exc: OSError) -> OutputError:
         return OutputError(
             f"cannot write {target}: the name is too long for the file system; give a shorter name"
         )
-    return OutputError(
-        f"cannot write {target}: {exc.strerror or exc}; nothing was written (choose a folder "
-        "you can write to)"
-    )
+    hint = " (choose a folder you can write to)" if exc.errno in (errno.EACCES, errno.EROFS) else ""
+    return OutputError(f"cannot write {target}: {exc.strerror or exc}; nothing was written{hint}")
 
 
 def _open_through(target: Path) -> BinaryIO:

@@ -159,6 +159,7 @@ def _plain_is_safe(value: str) -> bool:
     """Whether ``key: value`` unquoted reads back as the string ``value`` in YAML 1.2 and in
     YAML 1.1 (PyYAML, which Kalibr uses, reads ``yes`` as true and ``1:20`` as a number)."""
     import io
+    import warnings
 
     from ruamel.yaml import YAML
     from ruamel.yaml.error import YAMLError
@@ -167,10 +168,12 @@ def _plain_is_safe(value: str) -> bool:
         return False
     for version in ("1.1", "1.2"):
         try:
-            got = YAML(typ="safe", pure=True).load(
-                io.StringIO(f"%YAML {version}\n---\nkey: {value}\n")
-            )
-        except YAMLError:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")  # ruamel warns of what 1.1 readers differ on
+                got = YAML(typ="safe", pure=True).load(
+                    io.StringIO(f"%YAML {version}\n---\nkey: {value}\n")
+                )
+        except (YAMLError, Warning):
             return False
         if not (isinstance(got, dict) and list(got) == ["key"] and got["key"] == value):
             return False
