@@ -215,20 +215,27 @@ def to_json_text(analysis: LogAnalysis, names: OptionNames = python_names) -> st
 
 def curves_csv(analysis: LogAnalysis) -> str:
     """The curves as long-form CSV: channel, tau_s, adev, lower, upper, edf, n_terms, alpha,
-    the fitted model's deviation (empty outside the fit range) and whether the tau is in it."""
-    lines = ["channel,sensor,unit,tau_s,adev,lower,upper,edf,n_terms,noise_alpha,model,in_fit"]
+    the fitted model's deviation (empty outside the fit range) and whether the tau is in it
+    (a channel name with a comma or a quote quoted as CSV quotes it)."""
+    import csv
+    import io
+
+    out = io.StringIO()
+    rows = csv.writer(out, lineterminator="\n")
+    rows.writerow(["channel", "sensor", "unit", "tau_s", "adev", "lower", "upper", "edf",
+                   "n_terms", "noise_alpha", "model", "in_fit"])  # fmt: skip
     for ch in analysis.channels:
         c = ch.curve
         inside = _in_fit(ch)
         model = ch.fit.model(c.tau_s)
         for i in range(c.tau_s.size):
             shown = f"{model[i]:.10g}" if inside[i] else ""
-            lines.append(
-                f"{ch.name},{ch.sensor},{ch.unit},{c.tau_s[i]:.10g},{c.deviation[i]:.10g},"
-                f"{c.lower[i]:.10g},{c.upper[i]:.10g},{c.edf[i]:.6g},{c.n_terms[i]},{c.alpha[i]},"
-                f"{shown},{int(inside[i])}"
-            )
-    return "\n".join(lines) + "\n"
+            rows.writerow([
+                ch.name, ch.sensor, ch.unit, f"{c.tau_s[i]:.10g}", f"{c.deviation[i]:.10g}",
+                f"{c.lower[i]:.10g}", f"{c.upper[i]:.10g}", f"{c.edf[i]:.6g}", c.n_terms[i],
+                c.alpha[i], shown, int(inside[i]),
+            ])  # fmt: skip
+    return out.getvalue()
 
 
 def _worst(

@@ -3,6 +3,8 @@ CSV."""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
 
@@ -87,17 +89,21 @@ def comparison_json(comparison: Comparison, names: OptionNames = python_names) -
 
 
 def comparison_csv(comparison: Comparison) -> str:
-    """Long-form CSV: log, channel, term, SI value and sigma, datasheet value and unit."""
-    rows = ["log,path,channel,sensor,term,value_si,sigma_si,value_datasheet,unit_datasheet"]
+    """Long-form CSV: log, channel, term, SI value and sigma, datasheet value and unit (a log
+    name with a comma, a quote or a newline quoted as CSV quotes it)."""
+    out = io.StringIO()
+    rows = csv.writer(out, lineterminator="\n")
+    rows.writerow(["log", "path", "channel", "sensor", "term", "value_si", "sigma_si",
+                   "value_datasheet", "unit_datasheet"])  # fmt: skip
     for s in comparison.logs:
         for c in s.channels:
             for term in COMPARED:
                 unit = DATASHEET[c.sensor][term]
                 v, sg = c.terms[term], c.sigmas[term]
                 shown = "" if v is None else f"{v * unit.per_si:.8g}"
-                rows.append(
-                    f"{s.label},{s.path},{c.name},{c.sensor},{term},"
-                    f"{'' if v is None else f'{v:.8g}'},{'' if sg is None else f'{sg:.8g}'},"
-                    f"{shown},{unit.label}"
-                )
-    return "\n".join(rows) + "\n"
+                rows.writerow([
+                    s.label, s.path, c.name, c.sensor, term,
+                    "" if v is None else f"{v:.8g}", "" if sg is None else f"{sg:.8g}",
+                    shown, unit.label,
+                ])  # fmt: skip
+    return out.getvalue()

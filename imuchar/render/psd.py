@@ -111,11 +111,16 @@ def spectra_json_text(spectra: LogSpectra, names: OptionNames = python_names) ->
 
 def spectra_csv(spectra: LogSpectra) -> str:
     """Long-form CSV: sensor, channel, frequency_hz, psd_one_sided (SI^2/Hz)."""
-    lines = ["sensor,channel,frequency_hz,psd_one_sided"]
+    import csv
+    import io
+
+    out = io.StringIO()
+    rows = csv.writer(out, lineterminator="\n")
+    rows.writerow(["sensor", "channel", "frequency_hz", "psd_one_sided"])
     for s in spectra.spectra:
         for i, name in enumerate(s.names):
-            lines.extend(
-                f"{s.sensor},{name},{f:.10g},{v:.10g}"
+            rows.writerows(
+                (s.sensor, name, f"{f:.10g}", f"{v:.10g}")
                 for f, v in zip(s.frequency_hz, s.psd[i], strict=True)
             )
-    return "\n".join(lines) + "\n"
+    return out.getvalue()

@@ -451,6 +451,32 @@ def test_a_log_name_with_a_newline_stays_in_its_comment(tmp_path: Path) -> None:
         assert isinstance(doc, dict) and len(doc) == 6 and doc["rostopic"] == "/imu0", doc
 
 
+# --- CSV: a hostile log name is one quoted field ------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "name",
+    ['a,"b".csv', "a\nb,c.csv", "=cmd|x.csv"],
+    ids=["comma-quote", "newline", "formula-one-field"],
+)
+def test_a_hostile_log_name_is_one_field_of_the_comparison_csv(tmp_path: Path, name: str) -> None:
+    from click.testing import CliRunner
+
+    from imuchar.cli.main import cli
+
+    folder = tmp_path / "logs"
+    folder.mkdir()
+    for stem in (name.removesuffix(".csv"), "plain"):
+        write_format(still_log(30.0), folder, "csv", name=stem)
+    target = tmp_path / "out.csv"
+    result = CliRunner().invoke(cli, ["allan", str(folder), "--csv", str(target)])
+    assert result.exit_code == 0, result.output
+    with target.open(newline="", encoding="utf-8") as handle:
+        rows = list(csv.reader(handle))
+    assert all(len(row) == len(rows[0]) for row in rows)
+    assert {row[0] for row in rows[1:]} == {name, "plain.csv"}
+
+
 # --- the boundary: a bad input's escape is one line, a bug keeps its traceback --------------
 
 
