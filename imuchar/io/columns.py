@@ -68,6 +68,9 @@ COLUMN_OPTION: dict[str, Option] = {
 }
 #: The most axis columns a sensor has.
 MAX_AXES = 3
+#: The most columns a table may have (issue 21: a header of 10^7 names is an attack, not a
+#: log; an IMU log has a handful).
+MAX_COLUMNS = 10_000
 """The option that names the columns of each role, for messages."""
 TIME_DIVISOR: dict[str, int] = {"s": 1, "ms": 10**3, "us": 10**6, "ns": 10**9}
 """Time stamp units and how many of each make one second."""
@@ -365,6 +368,11 @@ def select_columns(names: Sequence[str], label: str, opts: TableOptions) -> Sele
     InputError
         If a column is given twice for a sensor, or for both sensors.
     """
+    if len(names) > MAX_COLUMNS:
+        raise LogError(
+            f"{label}: the table has {len(names):,} columns, more than imuchar reads "
+            f"({MAX_COLUMNS:,}); give a log of the IMU's columns (time, gyro, accelerometer)"
+        )
     parsed = {name: _parse_name(name) for name in names}
     time, warnings = _time_column(names, parsed, label, opts)
     time_unit = None if time is None else _column_unit(time, "time", label, opts.time_unit)
@@ -392,7 +400,36 @@ def select_columns(names: Sequence[str], label: str, opts: TableOptions) -> Sele
             notice("columns.incomplete_ignored", "ignored incomplete axis columns: {listed}",
                    families=tuple(incomplete), listed=_families(incomplete))
         )  # fmt: skip
-    return Selection(time, time_unit, sensors["gyro"], sensors["accel"], tuple(warnings))
+    selection = Selection(time, time_unit, sensors["gyro"], sensors["accel"], tuple(warnings))
+    _refuse_repeated(names, selection, label)
+    return selection
+
+
+def _refuse_repeated(names: Sequence[str], selection: Selection, label: str) -> None:
+    """Refuse a chosen column whose name the table has more than once: which of them holds
+    the samples is anybody's guess (names repeated among the columns not chosen are fine)."""
+    chosen = set(selection.columns)
+    if len(chosen) == len(names) and len(set(names)) == len(names):
+        return
+    places: dict[str, list[int]] = {}
+    for i, name in enumerate(names):
+        if name in chosen:
+            places.setdefault(name, []).append(i + 1)
+    for name in selection.columns:
+        where = places.get(name, [])
+        if len(where) > 1:
+            shown = ", ".join(str(i) for i in where[:5]) + (", ..." if len(where) > 5 else "")
+            role = next(
+                r
+                for r, ch in (("gyro", selection.gyro), ("accel", selection.accel), ("time", None))
+                if r == "time" or (ch is not None and name in ch.columns)
+            )
+            raise LogError(
+                say("{label}: {count} columns are named {column!r} (columns {shown}); rename "
+                    "them so that each name is once, or pass {option} to use other columns",
+                    label=label, count=len(where), column=name, shown=shown,
+                    option=COLUMN_OPTION[role])
+            )  # fmt: skip
 
 
 def _time_column(

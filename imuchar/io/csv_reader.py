@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import csv
 import io
-import itertools
 import json
 import os
 import re
@@ -136,19 +135,29 @@ def _parse(file: Path, label: str, scan: _Scan, usecols: list[str]) -> pd.DataFr
     LogFormatError
         If pandas cannot parse the file (rows with more fields than the header...).
     """
+    # The header was read by the scan: pandas parses the data lines under placeholder
+    # names, one per field of the header (its own handling of the names is quadratic in
+    # repeated names: 10^5 of them ran for minutes).
+    places = {f"_{i}": name for i, name in enumerate(scan.names)}
+    wanted = set(usecols)
     kwargs: dict[str, Any] = {
         "sep": scan.sep,
         "skipinitialspace": True,
-        "usecols": usecols,
-        "encoding": "utf-8-sig",
+        "header": None,
+        "names": list(places),
+        "usecols": [key for key, name in places.items() if name in wanted],
+        "encoding": "utf-8",
         "low_memory": False,
         "decimal": scan.decimal,
     }
     with file.open("rb") as raw, watch_interrupts() as interrupted:
+        raw.seek(scan.body)
         limit = scan.limit
-        handle: Any = raw if limit is None else io.BufferedReader(_Bounded(raw, limit))
+        handle: Any = raw if limit is None else io.BufferedReader(_Bounded(raw, limit - scan.body))
         try:
-            return pd.read_csv(handle, **kwargs)
+            frame = pd.read_csv(handle, **kwargs)
+        except pd.errors.EmptyDataError:  # the header alone
+            frame = pd.DataFrame({key: [] for key in kwargs["usecols"]})
         except (KeyboardInterrupt, pd.errors.ParserError, ValueError) as exc:
             # Ctrl-C while the parser reads the file reaches us as KeyboardInterrupt, or as a
             # ParserError ("Calling read(nbytes) on source failed") that lost it.
@@ -159,9 +168,10 @@ def _parse(file: Path, label: str, scan: _Scan, usecols: list[str]) -> pd.DataFr
             text = str(exc).strip()
             detail = text.splitlines()[-1] if text else type(exc).__name__
             raise LogFormatError(
-                f"{label}: cannot parse as CSV ({detail}); check that every row has the "
+                f"{label}: cannot parse as CSV ({detail[:200]}); check that every row has the "
                 f"{len(scan.names)} fields of the header"
             ) from exc
+    return frame.rename(columns=places)
 
 
 class _Bounded(io.RawIOBase):
@@ -185,16 +195,25 @@ class _Bounded(io.RawIOBase):
         return len(data)
 
 
-def _fields(line: str, sep: str) -> int:
+def _split(line: str, sep: str, *, strict: bool = False) -> list[str]:
+    """The fields of one line (a csv.Error for a field beyond the csv module's limit, or,
+    ``strict``, for a quote left open)."""
     if sep == r"\s+":
-        return len(line.split())
-    return max((len(row) for row in csv.reader([line], delimiter=sep)), default=0)
+        return line.split()
+    return next(csv.reader([line], delimiter=sep, skipinitialspace=True, strict=strict), [])
+
+
+def _fields(line: str, sep: str) -> int:
+    return len(_split(line, sep))
 
 
 #: A number written with a decimal comma: 1,5 or -0,25e-3.
 _COMMA_DECIMAL = re.compile(r"[+-]?\d*,\d+(?:[eE][+-]?\d+)?")
 #: Data lines after the header that the scan looks at.
 _SNIFF_LINES = 20
+#: The longest header or data line the scan reads: an IMU log's lines are well under 1 kB,
+#: and a header of MAX_COLUMNS long names fits.
+_MAX_LINE = 1 << 20
 
 
 @dataclass(frozen=True)
@@ -203,6 +222,7 @@ class _Scan:
 
     sep: str
     names: list[str]
+    body: int  # the byte the data lines start at, after the header
     limit: int | None  # bytes before a cut last line, or None
     unterminated: bool  # no newline at the end of the file
     decimal: str  # "." or ","
@@ -214,14 +234,19 @@ def _scan_csv(file: Path, label: str) -> _Scan:
     with file.open("rb") as raw:
         header_end = 0
         header = b""
-        for line in raw:
+        while line := _line(raw, label, "the header line"):
             header_end += len(line)
             if line.removeprefix(b"\xef\xbb\xbf").strip():
                 header = line
                 break
         if not header:
             raise LogError(f"{label}: the file holds only blank lines; give a log with samples")
-        sample = [line for line in itertools.islice(raw, 4 * _SNIFF_LINES) if line.strip()]
+        sample = []
+        for row in range(1, 4 * _SNIFF_LINES + 1):
+            if not (line := _line(raw, label, f"data line {row}")):
+                break
+            if line.strip():
+                sample.append(line)
         try:
             text = header.decode("utf-8-sig")
             data = [line.decode("utf-8") for line in sample[:_SNIFF_LINES]]
@@ -233,15 +258,7 @@ def _scan_csv(file: Path, label: str) -> _Scan:
         _refuse_json(file, text, label)
         sep = next((c for c in (",", "\t", ";") if c in text), None)
         sep = sep or (r"\s+" if len(text.split()) > 1 else ",")
-        try:
-            columns = pd.read_csv(io.StringIO(text), sep=sep, skipinitialspace=True, nrows=0)
-        except (pd.errors.ParserError, pd.errors.EmptyDataError, ValueError) as exc:
-            detail = str(exc).strip().splitlines()[-1] if str(exc).strip() else type(exc).__name__
-            raise LogFormatError(
-                f"{label}: cannot read the header line {text.strip()[:60]!r} ({detail}); give "
-                "a CSV whose first line names the columns"
-            ) from exc
-        names = [str(c) for c in columns.columns]
+        names = _header_names(text, sep, label)
         if names and all(_is_number(n) for n in names):
             raise LogFormatError(
                 f"{label}: the first line holds numbers ({text.strip()[:40]!r}...), not column "
@@ -257,11 +274,62 @@ def _scan_csv(file: Path, label: str) -> _Scan:
     body = tail.rstrip()
     cut = body.rfind(b"\n")
     if not body or (cut < 0 and start > header_end):
-        return _Scan(sep, names, None, unterminated, decimal)
+        return _Scan(sep, names, header_end, None, unterminated, decimal)
     last = body[cut + 1 :].decode("utf-8", errors="replace")
-    if _fields(last, sep) < len(names):
-        return _Scan(sep, names, start + cut + 1, unterminated, decimal)
-    return _Scan(sep, names, None, unterminated, decimal)
+    try:
+        short = _fields(last, sep) < len(names)
+    except csv.Error:
+        short = False  # a field beyond the csv module's limit: the parser says what is wrong
+    if short:
+        return _Scan(sep, names, header_end, start + cut + 1, unterminated, decimal)
+    return _Scan(sep, names, header_end, None, unterminated, decimal)
+
+
+def _line(raw: io.BufferedReader, label: str, what: str) -> bytes:
+    """The next line of ``raw`` (b"" at the end), read up to :data:`_MAX_LINE` bytes; a line
+    ends at LF, CR LF or CR.
+
+    Raises
+    ------
+    LogFormatError
+        If the line is longer (a field of megabytes, a header of millions of names).
+    """
+    start = raw.tell()
+    line = raw.readline(_MAX_LINE + 1)
+    mac = line.find(b"\r")  # a line ended by CR alone (old Mac files): readline reads on
+    if 0 <= mac < len(line) - 1 and line[mac + 1 : mac + 2] != b"\n":
+        line = line[: mac + 1]
+        raw.seek(start + mac + 1)
+    if len(line) > _MAX_LINE:
+        raise LogFormatError(
+            f"{label}: {what} is longer than {_MAX_LINE >> 20} MB, which no line of IMU samples "
+            "is; give a CSV log of time and sensor columns"
+        )
+    return line
+
+
+def _header_names(text: str, sep: str, label: str) -> list[str]:
+    """The column names of the header line, as pandas names them (an empty one is
+    ``Unnamed: i``), repeats kept as they are.
+
+    Raises
+    ------
+    LogFormatError
+        If the csv module cannot split the line (a field of more than 128 kB...).
+    """
+    try:
+        fields = _split(text.rstrip("\r\n"), sep, strict=True)
+    except csv.Error as exc:
+        raise LogFormatError(
+            f"{label}: cannot read the header line {text.strip()[:60]!r} ({exc}); give a CSV "
+            "whose first line names the columns"
+        ) from exc
+    if not fields:
+        raise LogFormatError(
+            f"{label}: cannot read the header line {text.strip()[:60]!r}; give a CSV whose "
+            "first line names the columns"
+        )
+    return [f if f.strip() else f"Unnamed: {i}" for i, f in enumerate(fields)]
 
 
 def _is_number(text: str) -> bool:
@@ -286,7 +354,13 @@ def _check_field_counts(lines: list[str], sep: str, names: list[str], label: str
     """Refuse data lines with more fields than the header names (pandas would take the extra
     leading fields for an index and shift every column)."""
     for row, line in enumerate(lines, start=1):
-        n = _fields(line.rstrip("\r\n"), sep)
+        try:
+            n = _fields(line.rstrip("\r\n"), sep)
+        except csv.Error as exc:
+            raise LogFormatError(
+                f"{label}: data line {row} cannot be split into fields ({exc}); give a CSV "
+                "log of numbers"
+            ) from exc
         if n > len(names):
             commas = sep == "," and _COMMA_DECIMAL.search(line) is not None
             hint = (

@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
+import stat
 import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -13,15 +14,29 @@ from types import FrameType
 from imuchar.errors import LogError, LogFormatError, LogNotFoundError
 
 
+def file_kind(mode: int) -> str | None:
+    """What a file that is not a regular file is (``a FIFO``, ``a character device``...), from
+    its ``st_mode``; None for a regular file."""
+    if stat.S_ISREG(mode):
+        return None
+    kinds = (
+        (stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+        (stat.S_ISSOCK, "a socket"),
+    )  # fmt: skip
+    return next((name for test, name in kinds if test(mode)), "not a regular file")
+
+
 def require_file(path: str | os.PathLike[str]) -> Path:
-    """``path`` as a Path, if it is a non-empty file.
+    """``path`` as a Path, if it is a non-empty regular file (a FIFO or a device would block
+    the read, or never end).
 
     Raises
     ------
     LogNotFoundError
         If it does not exist.
     LogFormatError
-        If it is a directory.
+        If it is a directory, or not a regular file (a FIFO, a device, a socket).
     LogError
         If it is empty or cannot be opened.
     """
@@ -29,11 +44,18 @@ def require_file(path: str | os.PathLike[str]) -> Path:
     if file.is_dir():
         raise LogFormatError(f"{path} is a directory; give the log file inside it")
     try:
-        size = file.stat().st_size
+        info = file.stat()
     except FileNotFoundError as exc:
         raise LogNotFoundError(f"{path}: no such file; check the path") from exc
     except OSError as exc:
         raise LogError(f"{path}: cannot open ({exc.strerror or exc}); check it") from exc
+    kind = file_kind(info.st_mode)
+    if kind is not None:
+        raise LogFormatError(
+            f"{path} is {kind}, not a regular file; give the log file itself (imuchar reads a "
+            "log from a file, not from a stream or a device)"
+        )
+    size = info.st_size
     if size == 0:
         raise LogError(f"{path}: the file is empty (0 bytes); give a log with samples")
     return file

@@ -72,7 +72,8 @@ def read_parquet(
         names = list(parquet.schema_arrow.names)
     except (pa.ArrowException, OSError) as exc:
         raise LogFormatError(
-            f"{label}: not a readable Parquet file ({exc}); check that the file is complete"
+            f"{label}: not a readable Parquet file ({one_line(exc)}); check that the file is "
+            "complete"
         ) from exc
     selection = select_columns(names, label, opts)
     places = _sensor_places(parquet, selection)
@@ -150,6 +151,7 @@ def _read_column(
     integral = (
         pa.types.is_integer(kind) or pa.types.is_timestamp(kind) or pa.types.is_duration(kind)
     )
+    where = ""
     try:
         if not (integral or pa.types.is_floating(kind)):
             return parquet.read(columns=[name]).column(0).to_pandas()
@@ -157,6 +159,7 @@ def _read_column(
             out = np.empty(meta.num_rows, dtype=np.int64 if integral and nulls == 0 else float)
         at = 0
         for g in range(meta.num_row_groups):
+            where = f" (row group {g + 1} of {meta.num_row_groups})"
             chunk = parquet.read_row_group(g, columns=[name]).column(0)
             if integral:
                 chunk = chunk.cast(pa.int64())
@@ -165,7 +168,8 @@ def _read_column(
             at += values.size
     except (pa.ArrowException, OSError) as exc:
         raise LogFormatError(
-            f"{label}: cannot read the column {name} ({exc}); check that the file is complete"
+            f"{label}: cannot read the column {name}{where}: {one_line(exc)}; the file is "
+            "damaged: use another copy"
         ) from exc
     return pd.Series(out[:at], copy=False)
 
@@ -185,6 +189,14 @@ def _check_types(parquet: Any, index: int, name: str, label: str) -> None:
                 f"{label}: column {name} is {declared} in the schema but {stored} in row group "
                 f"{g}: the file's metadata is damaged; use another copy"
             )
+
+
+def one_line(exc: BaseException) -> str:
+    """An Arrow error's message on one line, at most 300 characters (pyarrow's span lines:
+    "Couldn't deserialize thrift: ...\nDeserializing page header failed.")."""
+    text = "; ".join(part.strip() for part in str(exc).splitlines() if part.strip())
+    text = text or type(exc).__name__
+    return text if len(text) <= 300 else text[:297] + "..."
 
 
 class _NoStats:
