@@ -16,15 +16,23 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 from typing import Any
 
 from imuchar.errors import InputError
+from imuchar.io.files import file_kind
 from imuchar.records import SENSORS, Sensor
 from imuchar.spec.model import SPEC_TERMS, ImuSpec, SensorSpec
 
 SCHEMA = "imuchar.spec/1"
 ALLAN_SCHEMA = "imuchar.allan/1"
+#: The largest spec or allan JSON read: imuchar's own are kilobytes (an allan result of many
+#: channels and 5000 taus, a few MB).
+MAX_JSON_BYTES = 32 << 20
+#: The largest size a term or a rate of a spec file may have: no IMU's noise term is near it,
+#: and the drift squares and multiplies them (1e308 overflowed).
+ABSURD_TERM = 1e100
 
 
 def _num(value: float | None) -> float | None:
@@ -52,9 +60,26 @@ def spec_to_json_text(spec: ImuSpec) -> str:
 def _value(path: str, where: str, value: Any) -> float | None:
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        raise InputError(f"{path}: {where} is {value!r}, not a number; rewrite it or remove it")
-    return float(value)
+    number = math.nan
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        try:
+            number = float(value)
+        except OverflowError:  # an integer of thousands of digits
+            number = math.inf if value > 0 else -math.inf
+    if math.isinf(number) and isinstance(value, int):
+        raise InputError(
+            f"{path}: {where} is an integer of about {int(value.bit_length() * 0.30103)} digits, "
+            f"beyond {ABSURD_TERM:g} in size: no IMU's term or rate is; rewrite it or remove it"
+        )
+    if not math.isfinite(number):
+        shown = repr(value) if len(repr(value)) <= 40 else repr(value)[:40] + "..."
+        raise InputError(f"{path}: {where} is {shown}, not a number; rewrite it or remove it")
+    if abs(number) > ABSURD_TERM:
+        raise InputError(
+            f"{path}: {where} is {number:g}, beyond {ABSURD_TERM:g} in size: no IMU's term or "
+            "rate is; rewrite it (SI units) or remove it"
+        )
+    return number
 
 
 def _from_spec(path: str, doc: dict[str, Any]) -> ImuSpec:
@@ -190,26 +215,74 @@ def _bound(channel: dict[str, Any], term: str) -> Any:
     return entry.get("upper_bound") if isinstance(entry, dict) else None
 
 
+def _read_json_text(name: str) -> str:
+    """The text of the JSON file ``name``: a regular file (a FIFO would block, a device never
+    end) of at most :data:`MAX_JSON_BYTES`, in UTF-8.
+
+    Raises
+    ------
+    InputError
+        If it is missing, not a regular file, too large, unreadable or not UTF-8.
+    """
+    hint = "give the JSON of imuchar spec or allan"
+    try:  # O_NONBLOCK: opening a FIFO must not wait for a writer
+        fd = os.open(name, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    except FileNotFoundError:
+        raise InputError(f"{name}: no such file; {hint}") from None
+    except OSError as exc:
+        raise InputError(f"{name}: cannot read it ({exc.strerror or exc}); {hint}") from exc
+    try:
+        info = os.fstat(fd)
+        kind = file_kind(info.st_mode)
+        if kind is not None:
+            raise InputError(f"{name} is {kind}, not a regular file; {hint}")
+        if info.st_size > MAX_JSON_BYTES:
+            raise InputError(
+                f"{name}: {info.st_size / 1e6:,.0f} MB, more than a spec or allan JSON imuchar "
+                f"reads ({MAX_JSON_BYTES >> 20} MB); {hint}"
+            )
+        with open(fd, "rb", closefd=False) as handle:
+            data = handle.read(MAX_JSON_BYTES + 1)
+    except OSError as exc:
+        raise InputError(f"{name}: cannot read it ({exc.strerror or exc}); {hint}") from exc
+    finally:
+        os.close(fd)
+    if len(data) > MAX_JSON_BYTES:  # it grew while read
+        raise InputError(f"{name}: more than {MAX_JSON_BYTES >> 20} MB; {hint}")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"{name}: not UTF-8 text ({exc.reason} at byte {exc.start}); {hint}"
+        ) from exc
+
+
 def load_spec(path: str | Path) -> ImuSpec:
     """A spec from an ``imuchar.spec/1`` or ``imuchar.allan/1`` JSON file.
 
     Raises
     ------
     InputError
-        If the file is missing, is not JSON, or has another schema.
+        If the file is missing, not a regular file of at most :data:`MAX_JSON_BYTES`, not
+        UTF-8 JSON, has another schema, or a value that is not a number or is absurdly large.
     """
     name = str(path)
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{name}: no such file; give the JSON of imuchar spec or allan") from None
-    except OSError as exc:
-        raise InputError(f"{name}: cannot read it ({exc.strerror})") from exc
+    text = _read_json_text(name)
     try:
         doc = json.loads(text)
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+    except json.JSONDecodeError as exc:
         raise InputError(
             f"{name}: not JSON ({exc}); give the JSON file that imuchar spec or imuchar allan wrote"
+        ) from exc
+    except RecursionError as exc:
+        raise InputError(
+            f"{name}: JSON nested too deep to read; give the JSON file that imuchar spec or "
+            "imuchar allan wrote"
+        ) from exc
+    except ValueError as exc:  # an integer of more digits than Python converts
+        raise InputError(
+            f"{name}: not JSON imuchar reads ({str(exc).splitlines()[0][:120]}); give the JSON "
+            "file that imuchar spec or imuchar allan wrote"
         ) from exc
     schema = doc.get("schema") if isinstance(doc, dict) else None
     if schema == SCHEMA:

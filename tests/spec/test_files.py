@@ -108,7 +108,7 @@ def test_missing_file(tmp_path: Path) -> None:
 
 
 def test_a_folder_is_not_a_spec(tmp_path: Path) -> None:
-    with pytest.raises(InputError, match="cannot read it"):
+    with pytest.raises(InputError, match="is a directory, not a regular file"):
         load_spec(tmp_path)
 
 
