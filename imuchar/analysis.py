@@ -12,8 +12,8 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.allan.deviation import MAX_SAMPLE, AllanDeviation, allan_deviation
-from imuchar.allan.estimators import Estimator
-from imuchar.allan.taus import TauSpec
+from imuchar.allan.estimators import Estimator, max_factor
+from imuchar.allan.taus import TauSpec, check_size
 from imuchar.checks import (
     Spikes,
     channel_clipping,
@@ -22,7 +22,7 @@ from imuchar.checks import (
     unit_warnings,
 )
 from imuchar.departures import Departures, find_departures
-from imuchar.errors import InputError
+from imuchar.errors import InputError, RecordTooShortError
 from imuchar.findings import channel_warnings
 from imuchar.fit import FITTABLE, METHODS, Method, NoiseFit, fit_noise
 from imuchar.fit.tones import Tone
@@ -299,6 +299,8 @@ class AnalysisOptions:
     ------
     InputError
         A choice that is not one of its own, named by its field.
+    OptionError
+        A tau grid too large to build (:func:`imuchar.allan.taus.check_size`).
     """
 
     estimator: Estimator = "overlapping"
@@ -318,6 +320,7 @@ class AnalysisOptions:
             value = getattr(self, name)
             if value not in allowed:
                 raise InputError(f"{name}={value!r} is not one of {', '.join(map(repr, allowed))}")
+        check_size(self.taus)  # before a grid of 10^9 points per decade is built
 
 
 def analyse_log(
@@ -361,6 +364,7 @@ def analyse_log(
                     f"{MAX_SAMPLE:g}, where the sums of squares of an Allan variance overflow; "
                     "no sensor measures that: check the unit or the scale of the samples"
                 )
+    _refuse_short(log, estimator)
     warnings = list(log.warnings)
     warnings += unit_warnings(log)
     work = [(name, series, axis) for series in log.sensors
@@ -389,6 +393,33 @@ def analyse_log(
     channels = [_psd_bound(ch) for ch in channels]
     warnings += channel_warnings(log, channels, gaps, stillness, chosen)
     return LogAnalysis(log, tuple(channels), estimator, method, tuple(warnings), gaps, stillness)
+
+
+#: The fewest octave taus (1, 2, 4, 8...) a log must reach: fewer is no curve to fit five
+#: terms on (a log of 3 samples gave a table of terms all "not resolved", and exit 0).
+MIN_OCTAVES = 4
+
+
+def _refuse_short(log: ImuLog, estimator: Estimator) -> None:
+    """Refuse a log too short for an Allan curve of :data:`MIN_OCTAVES` octave taus.
+
+    Raises
+    ------
+    RecordTooShortError
+        Naming the samples there are and those needed (and the seconds, at the log's rate).
+    """
+    reach = 2 ** (MIN_OCTAVES - 1)
+    need = next(n for n in itertools.count(2) if max_factor(estimator, n) >= reach)
+    for series in log.sensors:
+        n = series.data.shape[0]
+        if n < need:
+            rate = float(series.timing.rate_hz)
+            ok = rate > 0 and math.isfinite(need / rate) if math.isfinite(rate) else False
+            seconds = f" ({need / rate:.3g} s at {rate:.6g} Hz)" if ok else ""
+            raise RecordTooShortError(
+                f"{series.sensor}: {n} samples are too few for an Allan curve of {MIN_OCTAVES} "
+                f"taus or more, which needs at least {need} samples{seconds}"
+            )
 
 
 def _still_plan(

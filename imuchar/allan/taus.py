@@ -11,12 +11,16 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.allan.estimators import Estimator, max_factor
-from imuchar.errors import InputError, RecordTooShortError
+from imuchar.errors import InputError, OptionError, RecordTooShortError
 
 TauSpec = Literal["octave", "decade", "all"] | int | Sequence[float] | npt.NDArray[np.float64]
 NAMED_GRIDS = ("octave", "decade", "all")
 #: The most taus the ``all`` grid gives (each costs a pass over the data).
 MAX_ALL = 5000
+#: The most points per decade a grid may ask for (checked before the grid is built: 10^9
+#: of them was a 31 GiB allocation), and the most explicit taus.
+MAX_PER_DECADE = 1000
+MAX_TAUS = MAX_ALL
 
 
 @dataclass(frozen=True)
@@ -38,6 +42,32 @@ class TauGrid:
     m: npt.NDArray[np.int64]
     tau_s: npt.NDArray[np.float64]
     dropped_tau_s: npt.NDArray[np.float64]
+
+
+def check_size(spec: TauSpec) -> None:
+    """Refuse a grid too large to build before it is built: more than
+    :data:`MAX_PER_DECADE` points per decade, or more than :data:`MAX_TAUS` explicit taus.
+
+    Raises
+    ------
+    OptionError
+        If it is (the option ``taus``).
+    """
+    if isinstance(spec, str | bool | np.bool_):
+        return
+    if isinstance(spec, int | np.integer):
+        if spec > MAX_PER_DECADE:
+            raise OptionError(
+                "taus", int(spec), f"give at most {MAX_PER_DECADE} points per decade (or 'all' "
+                "for every averaging factor)"
+            )  # fmt: skip
+        return
+    size = spec.size if isinstance(spec, np.ndarray) else len(spec)
+    if size > MAX_TAUS:
+        raise OptionError(
+            "taus", f"{size} taus", f"give at most {MAX_TAUS} taus (each is a pass over the "
+            "samples)"
+        )  # fmt: skip
 
 
 def _factors(spec: TauSpec, m_max: int) -> npt.NDArray[np.int64]:
@@ -91,7 +121,11 @@ def tau_grid(
         If no tau of the grid fits the record.
     InputError
         If ``spec`` is not a grid.
+    OptionError
+        If ``spec`` asks for more than :data:`MAX_PER_DECADE` points per decade or more
+        than :data:`MAX_TAUS` taus.
     """
+    check_size(spec)
     m_max = max_factor(estimator, n_samples)
     if m_max < 1:
         raise RecordTooShortError(

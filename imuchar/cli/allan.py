@@ -350,6 +350,11 @@ def _many(
         reader=read_options(reader), analysis=options, out_dir=out_dir, plot_format=plot_format,
         on_done=report, names=flag_names(),
     )  # fmt: skip
+    failed = len(comparison.failed)
+    if failed == len(paths):  # no comparison to show or write
+        what = "the log" if failed == 1 else f"none of the {failed} logs"
+        could = "could not be analysed" if failed == 1 else "could be analysed"
+        raise InputError(f"{what} {could} (see above); nothing was written")
     click.echo(comparison_table(comparison), nl=False)
     texts = {}
     if json_path:
@@ -363,9 +368,13 @@ def _many(
         return comparison_figure(comparison)
 
     write_outputs(texts, plot_path, figure)
-    if comparison.failed:
-        failed = len(comparison.failed)
+    if failed:
+        others = len(paths) - failed
+        rest = (
+            "the other log's results are"
+            if others == 1
+            else f"the other {others} logs' results are"
+        )
         raise InputError(
-            f"{failed} of {len(paths)} logs could not be analysed (see above); the others' "
-            "results are complete"
+            f"{failed} of {len(paths)} logs could not be analysed (see above); {rest} complete"
         )

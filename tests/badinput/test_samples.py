@@ -209,12 +209,12 @@ def test_two_samples_are_too_few_for_any_tau(tmp_path: Path) -> None:
     assert_error(run("allan", path), path, "2 samples are too few", "record for longer")
 
 
-def test_three_samples_give_one_tau_and_say_so(tmp_path: Path) -> None:
-    """The shortest log with a curve: one tau, every term not resolved, nothing invented."""
+def test_three_samples_are_too_few_for_a_curve_and_say_how_many_are_needed(tmp_path: Path) -> None:
+    """A curve of one tau has no term to show (issue 21: it was an all "not resolved" table
+    and exit 0): the log is refused with the length a curve of a few taus needs."""
     path = write_format(_first(still_log(1.0), 3), tmp_path, "csv")
-    result = run("allan", path)
-    assert_warned(result, "the curve has a single tau (0.01 s)")
-    assert all(c["tau_s"] == [pytest.approx(0.01)] for c in _channels(path))
+    assert_error(run("allan", path), path, "3 samples are too few", "at least 16 samples",
+                 "0.16 s at 100 Hz", "record for longer")  # fmt: skip
 
 
 def test_the_sample_models_are_what_the_truth_says() -> None:
