@@ -245,3 +245,119 @@ def test_a_db3_with_some_rows_not_blobs_gives_the_others(tmp_path: Path) -> None
     result = run(["info", folder], tmp_path, expect_success=True)
     assert "30 message(s) whose data is not a blob" in result.stderr
     assert "270 samples" in result.stdout
+
+
+# -- metadata.yaml -------------------------------------------------------------------------
+_LAUGHS = 'a: &a ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]\n' + "".join(
+    f"{chr(98 + i)}: &{chr(98 + i)} [{', '.join([f'*{chr(97 + i)}'] * 9)}]\n" for i in range(9)
+)
+
+
+def _meta(text: Callable[[str], str] | None = None, db: bool = True, **options: object) -> Make:
+    """A bag of a .db3 (unless not ``db``) and a metadata.yaml changed by ``text``."""
+
+    def make(folder: Path) -> Path:
+        bag = folder / "bag"
+        bag.mkdir()
+        if db:
+            db3(bag / "bag.db3")
+        path = metadata(bag, **options)  # type: ignore[arg-type]
+        if text is not None:
+            path.write_text(text(path.read_text()), encoding="utf-8")
+        return bag
+
+    return make
+
+
+def _merge_bomb(text: str) -> str:
+    keys = "".join(f"k{i}: &k{i} {{<<: [{', '.join(['*k' + str(i - 1)] * 8)}]}}\n"
+                   for i in range(1, 12))  # fmt: skip
+    return "k0: &k0 {x: 1}\n" + keys + text
+
+
+READ_WITHOUT_METADATA = {  # metadata.yaml refused, the .db3 read without it
+    "yaml-billion-laughs": (lambda t: _LAUGHS + t, "YAML aliases"),
+    "yaml-merge-key-bomb": (_merge_bomb, "YAML aliases"),
+    "yaml-nested-100000-deep": (lambda t: "x: " + "[" * 100_000 + "]" * 100_000 + "\n" + t,
+                                "nested deeper"),
+    "yaml-block-nested-1000-deep": (
+        lambda t: "".join(" " * i + f"k{i}:\n" for i in range(1000)) + " " * 1000 + "x\n" + t,
+        "nested deeper",
+    ),
+    "yaml-17-aliases": (lambda t: "a: &a 1\nb: [" + ", ".join(["*a"] * 17) + "]\n" + t,
+                        "YAML aliases"),
+    "yaml-python-tag": (lambda t: t + "  custom_data: !!python/object/apply:os.system [ls]\n",
+                        "not valid YAML"),
+    "yaml-not-a-mapping": (lambda t: "- " + "\n- ".join(t.splitlines()), "no rosbag2"),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("change, says", READ_WITHOUT_METADATA.values(), ids=READ_WITHOUT_METADATA)
+def test_a_hostile_metadata_yaml_is_set_aside(
+    change: Callable[[str], str], says: str, tmp_path: Path
+) -> None:
+    result = run(["info", _meta(change)(tmp_path)], tmp_path, expect_success=True)
+    assert says in result.stderr and "300 samples" in result.stdout
+
+
+def test_a_hostile_metadata_yaml_alone_is_one_error(tmp_path: Path) -> None:
+    folder = _meta(lambda t: _LAUGHS + t, db=False, files=[])(tmp_path)
+    result = run(["allan", folder], tmp_path)
+    assert "YAML aliases" in result.stderr.splitlines()[-1]
+
+
+def test_metadata_yaml_that_is_not_utf8_is_set_aside(tmp_path: Path) -> None:
+    folder = _meta()(tmp_path)
+    (folder / "metadata.yaml").write_bytes(b"\xff\xfe" + (folder / "metadata.yaml").read_bytes())
+    result = run(["info", folder], tmp_path, expect_success=True)
+    assert "cannot read" in result.stderr
+
+
+LYING_COUNTS = {
+    "yaml-count-2^62": 2**62,
+    "yaml-count-10^12": 10**12,
+    "yaml-count-2^63-1": 2**63 - 1,
+}
+
+
+@pytest.mark.parametrize("count", LYING_COUNTS.values(), ids=LYING_COUNTS)
+@pytest.mark.parametrize("command", ["info", "allan"])
+def test_a_count_the_files_cannot_hold_is_not_believed(
+    count: int, command: str, tmp_path: Path
+) -> None:
+    folder = _meta(topics=[("/imu/data", IMU, count)])(tmp_path)
+    result = run([command, folder], tmp_path, expect_success=True)
+    assert "more messages than its" in result.stderr and "GB" not in result.stderr
+
+
+@pytest.mark.parametrize("count", [-5, "1e300", "'300'", "[300]"], ids=lambda c: f"yaml-count-{c}")
+def test_a_count_that_is_not_a_count_is_unknown(count: object, tmp_path: Path) -> None:
+    folder = _meta(topics=[("/imu/data", IMU, count)])(tmp_path)
+    result = run(["info", folder], tmp_path, expect_success=True)
+    assert "300 samples" in result.stdout
+
+
+def test_metadata_of_100000_topics_is_set_aside(tmp_path: Path) -> None:
+    topics = [(f"/t{i}", "std_msgs/msg/String", 0) for i in range(100_000)]
+    result = run(["info", _meta(topics=topics)(tmp_path)], tmp_path, expect_success=True)
+    assert "too large for rosbag2 metadata" in result.stderr
+
+
+@pytest.mark.parametrize("command", ["info"])
+def test_20000_missing_files_are_counted_not_listed(command: str, tmp_path: Path) -> None:
+    files = ["bag.db3", *(f"gone_{i}.db3" for i in range(20_000))]
+    result = run([command, _meta(files=files)(tmp_path)], tmp_path, expect_success=True)
+    assert "and 19,995 more" in result.stderr
+
+
+def test_20000_files_listed_and_none_there_is_one_short_error(tmp_path: Path) -> None:
+    files = [f"gone_{i}.db3" for i in range(20_000)]
+    result = run(["allan", _meta(files=files, db=False)(tmp_path)], tmp_path)
+    assert "and 19,995 more" in result.stderr
+
+
+@pytest.mark.parametrize("name", ["../../../etc/passwd", "/dev/zero", "/proc/self/mem"],
+                         ids=lambda n: f"yaml-file-{n.strip('/').replace('/', '-')}")  # fmt: skip
+def test_a_listed_file_outside_the_bag_is_never_read(name: str, tmp_path: Path) -> None:
+    result = run(["allan", _meta(files=[name], db=False)(tmp_path)], tmp_path)
+    assert "none of the files" in result.stderr

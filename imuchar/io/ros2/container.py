@@ -31,6 +31,7 @@ from imuchar.io.ros2.layout import (
     BagLayout,
     StorageFile,
     file_of,
+    listing,
     not_a_bag,
     parse_metadata,
     scan_folder,
@@ -63,6 +64,8 @@ __all__ = ["PAGE_ROWS", "Ros2BagContainer"]
 FILE_RATIO = 100
 FILE_MIN_BYTES = 64 << 20
 _PROC_FD = Path("/proc/self/fd")
+#: The fewest bytes a message takes in a storage file (a row's id, topic, time and data).
+MIN_ROW_BYTES = 8
 
 #: Rows fetched from a ``.db3`` per batch.  Pages of 10^4 rows (3 MB of Imu messages) read
 #: 1.3-1.5 times faster than pages of 10^5, whose rows no longer fit in the CPU caches.
@@ -231,6 +234,7 @@ class Ros2BagContainer:
         except OSError as exc:
             raise LogError(f"{path}: cannot read ({exc.strerror or exc}); check it") from exc
         self.size_bytes = sum(self._sizes)
+        self._layout = self._plausible(self._layout)
 
     # -- finding the bag -------------------------------------------------------------------
     def _find(self, target: Path) -> BagLayout:
@@ -263,13 +267,13 @@ class Ros2BagContainer:
             if not present:
                 raise LogError(
                     f"{target}: none of the files {METADATA} lists is there "
-                    f"({', '.join(lost) or 'it lists none'}); restore them"
+                    f"({listing(lost) or 'it lists none'}); restore them"
                 )
             if lost:
                 self._warn(
                     notice("damage.files_missing", "{folder}: {files} listed in metadata.yaml "
                            "missing; their messages are lost", folder=str(target),
-                           files=", ".join(lost))
+                           files=listing(lost))
                 )  # fmt: skip
             return dataclasses.replace(layout, files=present)
         if not files:
@@ -281,6 +285,26 @@ class Ros2BagContainer:
                    "reindex rebuilds it)", folder=str(target), count=len(files), kinds=kinds)
         )  # fmt: skip
         return BagLayout(files)
+
+    def _plausible(self, layout: BagLayout) -> BagLayout:
+        """``layout`` with each count metadata.yaml gives that its files cannot hold (at
+        least :data:`MIN_ROW_BYTES` a message, compressed up to :data:`FILE_RATIO` times)
+        made unknown, with a warning: memory follows what is read, not what a header says."""
+        packed = layout.message_compressed or any(
+            f.compressed or f.storage == "mcap" for f in layout.files
+        )
+        most = self.size_bytes * (FILE_RATIO if packed else 1) // MIN_ROW_BYTES
+        lying = [t for t in layout.topics if t.count > most]
+        if not lying:
+            return layout
+        self._warn(
+            notice("damage.counts", "{path}: metadata.yaml gives {topics} topic(s) more "
+                   "messages than its {size:,} bytes of storage can hold ({count:,} on "
+                   "{topic}); counting them as they are read", path=self.path, topics=len(lying),
+                   size=self.size_bytes, count=lying[0].count, topic=lying[0].topic)
+        )  # fmt: skip
+        topics = tuple(dataclasses.replace(t, count=-1) if t in lying else t for t in layout.topics)
+        return dataclasses.replace(layout, topics=topics)
 
     def _warn(self, said: Notice) -> None:
         if said not in self.warnings:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import re
 from dataclasses import dataclass
 from pathlib import Path, PurePath
@@ -15,7 +16,24 @@ __all__ = ["METADATA", "Storage"]
 Storage = Literal["sqlite3", "mcap"]
 METADATA = "metadata.yaml"
 _SUFFIX: dict[str, Storage] = {".db3": "sqlite3", ".mcap": "mcap"}
-_MAX_METADATA_BYTES = 16 << 20
+#: The largest metadata.yaml read: one of 10^4 topics is 1.5 MB, and the pure-Python parser
+#: takes about 7 s a MB.
+_MAX_METADATA_BYTES = 2 << 20
+#: The aliases a metadata.yaml may use (rosbag2 writes none; a "billion laughs" uses many,
+#: and YAML merge keys copy what they name: 12 levels of 8 took minutes).
+MAX_ALIASES = 16
+_ALIAS = re.compile(r"(?:^|[\s\[{,:])\*[^\s,\[\]{}]+", re.MULTILINE)
+#: Nesting the parser takes time for, growing as its square (2,000 levels: 6 s): flow
+#: collections 32 deep, or block ones indented 200 spaces, are refused before it runs.
+_DEEP = re.compile(r"(?:[\[{]\s*){32}|^ {200}", re.MULTILINE)
+#: The most topics a bag may have (as :data:`imuchar.io.ros2.sqlite.MAX_TOPICS`).
+MAX_TOPICS = 10_000
+
+
+def listing(names: list[str], shown: int = 5) -> str:
+    """``a, b, c and 12 more``: the first names of a list that may be long."""
+    more = f" and {len(names) - shown:,} more" if len(names) > shown else ""
+    return ", ".join(names[:shown]) + more
 
 
 @dataclass(frozen=True)
@@ -64,6 +82,17 @@ def _load_yaml(path: Path) -> Any:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise LogError(f"{path}: cannot read ({exc}); check the file") from exc
+    aliases = sum(1 for _ in itertools.islice(_ALIAS.finditer(text), MAX_ALIASES + 1))
+    if aliases > MAX_ALIASES:
+        raise LogError(
+            f"{path}: more than {MAX_ALIASES} YAML aliases (rosbag2 writes none); the file "
+            "is not a bag's metadata.yaml"
+        )
+    if _DEEP.search(text):
+        raise LogError(
+            f"{path}: YAML nested deeper than rosbag2 metadata ever is; the file is not a "
+            "bag's metadata.yaml"
+        )
     try:
         return YAML(typ="safe", pure=True).load(text)
     except Exception as exc:  # the parser's own error classes, whatever it meets
@@ -114,7 +143,15 @@ def parse_metadata(folder: Path) -> BagLayout:
     # Older rosbag2 versions give the paths relative to the bag's parent folder.
     files = [StorageFile(folder / PurePath(name).name, storage, mode == "file") for name in listed]
     topics = []
-    for entry in info.get("topics_with_message_count") or []:
+    entries = info.get("topics_with_message_count") or []
+    if not isinstance(entries, list):
+        raise LogError(f"{meta}: topics_with_message_count is not a list")
+    if len(entries) > MAX_TOPICS:
+        raise LogFormatError(
+            f"{meta}: {len(entries):,} topics, more than the {MAX_TOPICS:,} imuchar reads in a "
+            "bag; record the IMU in a bag of fewer topics"
+        )
+    for entry in entries:
         meta_topic = _get(entry, "topic_metadata")
         name, msgtype = _get(meta_topic, "name"), _get(meta_topic, "type")
         if not isinstance(name, str) or not isinstance(msgtype, str):

@@ -444,3 +444,43 @@ def test_metadata_of_something_else(tmp_path: Path) -> None:
     (tmp_path / "metadata.yaml").write_text("name: not a bag\n")
     with pytest.raises(LogError, match="rosbag2_bagfile_information"):
         Ros2BagContainer(tmp_path)
+
+
+# -- budgets (issue 21) --------------------------------------------------------------------
+def test_a_query_past_its_step_budget_is_damage(tmp_path: Path, monkeypatch: Any) -> None:
+    from imuchar.io.ros2 import sqlite
+
+    bag = write_ros2_bag(make_log(2000), tmp_path / "bag")
+    monkeypatch.setattr(sqlite, "MIN_STEPS", 1)
+    monkeypatch.setattr(sqlite, "STEPS_PER_BYTE", 0)
+    container = Ros2BagContainer(bag)
+    with pytest.raises(LogError, match="steps, more than a rosbag2 file of this size can need"):
+        collect(container.batches(["/imu/data"]))
+
+
+@pytest.mark.parametrize("interrupt", [False, True], ids=["read", "ctrl-c"])
+def test_a_file_compressed_bag_leaves_no_scratch(
+    tmp_path: Path, monkeypatch: Any, interrupt: bool
+) -> None:
+    plain = write_ros2_bag(make_log(100), tmp_path / "plain")
+    bag = tmp_path / "zstd"
+    writer = Writer(bag, version=9)
+    writer.set_compression(CompressionMode.FILE, CompressionFormat.ZSTD)
+    with writer:
+        conn = writer.add_connection("/imu/data", IMU, typestore=TYPESTORE)
+        for stamp, data in raw_reference(plain, "/imu/data"):
+            writer.write(conn, stamp, data)
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    monkeypatch.setattr("tempfile.tempdir", str(scratch))
+    container = Ros2BagContainer(bag, page_rows=30)
+    batches = container.batches(["/imu/data"])
+    next(batches)
+    assert not list(scratch.iterdir())  # the copy has no name once sqlite holds it open
+    if interrupt:
+        with pytest.raises(KeyboardInterrupt):
+            batches.throw(KeyboardInterrupt())
+    else:
+        collect(batches)
+    container.close()
+    assert not list(scratch.iterdir())
