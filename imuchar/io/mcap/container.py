@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.errors import LogError, LogFormatError
-from imuchar.io.damage import Damage, in_file
+from imuchar.io.damage import MOST_CHANNELS, Crowded, Damage, crowded, in_file
 from imuchar.io.files import require_file
 from imuchar.io.mcap.records import (
     CHANNEL,
@@ -228,6 +228,8 @@ class McapContainer:
             with self._open() as file:
                 try:
                     self._summary = self._parse_footer(file)
+                except Crowded as exc:
+                    raise crowded(self.path, exc) from None
                 except OSError as exc:
                     raise LogError(f"{self.path}: cannot read ({exc}); check the file") from exc
             self._schemas.update(self._summary.schemas)
@@ -293,6 +295,8 @@ class McapContainer:
             elif opcode == CHANNEL:
                 channel = parse_channel(c)
                 summary.channels[channel.id] = channel
+                if len(summary.channels) > MOST_CHANNELS:
+                    raise Crowded(f"its summary section has more than {MOST_CHANNELS:,} channels")
             elif opcode == CHUNK_INDEX:
                 chunks.append(parse_chunk_index(c))
             elif opcode == STATISTICS:
@@ -309,6 +313,15 @@ class McapContainer:
             raise Damage(f"{stats.chunk_count} chunks counted but {len(chunks)} indexed")
         if stats is not None and stats.counts and sum(stats.counts.values()) != stats.message_count:
             raise Damage("the message counts per channel do not add up to the total")
+        if stats is not None:
+            outside = summary.data_end - len(MAGIC) - sum(ci.length for ci in chunks)
+            most = sum(ci.most_messages() for ci in chunks) + outside // PAYLOAD_AT
+            if stats.message_count > most:
+                raise Damage(
+                    f"its statistics count {stats.message_count:,} messages where its "
+                    f"{len(chunks):,} chunks and {max(outside, 0):,} other bytes hold at most "
+                    f"{most:,}"
+                )
         summary.chunks = tuple(chunks)
         summary.ok = True
 
@@ -386,6 +399,8 @@ class McapContainer:
         file = self._open()
         try:
             yield from walk.run(FileView(file, self._file_bytes), self._range)
+        except Crowded as exc:
+            raise crowded(self.path, exc) from None
         except OSError as exc:
             raise LogError(f"{self.path}: cannot read ({exc}); check the file") from exc
         finally:

@@ -10,12 +10,11 @@ import struct
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-import lz4.frame
 import numpy as np
 import numpy.typing as npt
-import zstandard
 
 from imuchar.io.damage import Damage
+from imuchar.io.inflate import budget, inflate, salvage
 
 try:  # ISA-L's CRC-32: 5x zlib's on this machine (10 against 1.9 GB/s), the same values
     from isal.isal_zlib import crc32
@@ -35,7 +34,6 @@ LOG_TIME_AT = 9 + 2 + 4  # from the record start
 PAYLOAD_AT = 9 + MESSAGE_HEAD
 TAIL = 9 + 20 + len(MAGIC)  # footer record and magic
 BLOCK = 8 << 20  # bytes read at a time from the file
-_MAX_UNCOMPRESSED = 1 << 34  # a chunk claiming more is damaged
 _EIGHT = np.arange(8, dtype=np.int64)
 KIND = {CHUNK: "chunk", MESSAGE: "message", MESSAGE_INDEX: "message index"}
 
@@ -66,6 +64,15 @@ class ChunkIndex:
     start_ns: int
     end_ns: int
     index_offsets: dict[int, int]  # channel id -> file offset of its Message Index record
+    stored: int = -1  # compressed bytes of its records, as the index says (-1: not said)
+    inflated: int = -1  # uncompressed bytes of its records, as the index says (-1: not said)
+
+    def most_messages(self) -> int:
+        """The most Message records the chunk can hold: its uncompressed size (as the index
+        says, within the budget of its stored bytes) over the smallest Message record."""
+        stored = self.length if self.stored < 0 else min(self.stored, self.length)
+        inflated = budget(stored) if self.inflated < 0 else min(self.inflated, budget(stored))
+        return inflated // (9 + MESSAGE_HEAD)
 
 
 @dataclass(frozen=True)
@@ -180,7 +187,13 @@ def parse_channel(c: Cursor) -> Channel:
 
 def parse_chunk_index(c: Cursor) -> ChunkIndex:
     start_ns, end_ns, chunk_offset, length = (c.uint(8) for _ in range(4))
-    return ChunkIndex(chunk_offset, length, start_ns, end_ns, c.pairs())
+    offsets = c.pairs()
+    if c.end - c.pos < 8 + 4:
+        return ChunkIndex(chunk_offset, length, start_ns, end_ns, offsets)
+    c.take(8)  # message index length
+    c.take(c.uint(4))  # compression
+    stored, inflated = c.uint(8), c.uint(8)
+    return ChunkIndex(chunk_offset, length, start_ns, end_ns, offsets, stored, inflated)
 
 
 def parse_statistics(c: Cursor) -> Statistics:
@@ -272,6 +285,9 @@ def walk_records(
         if opcode != MESSAGE:
             if stop_at_other:
                 break
+            if opcode not in (SCHEMA, CHANNEL):  # all that a chunk may hold besides messages
+                problem = f"a record of opcode {opcode:#04x} at {{at}}, which no chunk holds"
+                break
             others.append((opcode, pos, length))
             pos = after
             continue
@@ -304,23 +320,15 @@ def walk_records(
 
 
 def decompress(compression: str, data: memoryview, size: int, cut: bool) -> bytes | memoryview:
-    """The records of a chunk; for a chunk cut short (``cut``), as many as can be recovered."""
+    """The records of a chunk; for a chunk cut short (``cut``), as many as can be recovered.
+
+    Within the budget of :mod:`imuchar.io.inflate`: a chunk that claims more than its stored
+    bytes can honestly hold, or inflates to more than it claims, is :class:`Damage`.
+    """
     if compression == "":
         return data
-    if size > _MAX_UNCOMPRESSED:
-        raise Damage(f"it claims {size} bytes uncompressed")
-    try:
-        if compression == "zstd":
-            if cut:
-                return zstandard.ZstdDecompressor().decompressobj().decompress(data)
-            return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
-        if compression == "lz4":
-            out: bytes = (
-                lz4.frame.LZ4FrameDecompressor().decompress(data)
-                if cut
-                else lz4.frame.decompress(data)
-            )
-            return out
-    except (zstandard.ZstdError, RuntimeError, MemoryError, ValueError) as exc:
-        raise Damage(f"{compression} cannot decompress it ({exc})") from exc
-    raise Damage(f"it uses compression {compression!r}, which imuchar does not read")
+    if compression not in ("zstd", "lz4"):
+        raise Damage(f"it uses compression {compression[:20]!r}, which imuchar does not read")
+    if cut:
+        return salvage(compression, data, size)[0]
+    return inflate(compression, data, size)

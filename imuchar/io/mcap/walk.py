@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import io
-import mmap
 from collections.abc import Callable, Generator, Iterator
 from dataclasses import dataclass
 from typing import BinaryIO
@@ -11,7 +9,7 @@ from typing import BinaryIO
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.io.damage import Damage
+from imuchar.io.damage import MOST_CHANNELS, Crowded, Damage
 from imuchar.io.mcap.records import (
     BLOCK,
     CHANNEL,
@@ -42,7 +40,7 @@ from imuchar.io.mcap.records import (
     u64_at,
     walk_records,
 )
-from imuchar.notices import Notice
+from imuchar.notices import Notice, say
 
 _I64 = npt.NDArray[np.int64]
 
@@ -58,13 +56,12 @@ def _clock(ns: int, t0_ns: int) -> str:
 
 
 class FileView:
-    """Byte ranges of an open file: the file mapped into memory, or read in blocks of
-    :data:`BLOCK` bytes where it cannot be mapped.
+    """Byte ranges of an open file, read in blocks of :data:`BLOCK` bytes (a range longer than
+    a block, a whole chunk, is read as one block).
 
-    Mapping spares a copy of every byte: uncompressed chunks are walked where they lie (an
-    hour at 200 Hz, uncompressed: 0.31 s against 0.40 s read in blocks, best of 6).  A file
-    that shrinks while it is read (truncated by another program) would end the process with
-    SIGBUS; that is the price of the mapping.
+    The file is read, never mapped into memory: a mapped file that shrinks while it is read
+    (cut by another program) ends the process with SIGBUS, where a read gives fewer bytes,
+    which the walk reports as damage like any file cut short.
     """
 
     def __init__(self, file: BinaryIO, size: int) -> None:
@@ -72,32 +69,11 @@ class FileView:
         self.size = size
         self.base = 0
         self.data: bytes | memoryview = b""
-        self._map: mmap.mmap | None = None
-        self.released = 0
-        if size > 0:
-            try:
-                self._map = mmap.mmap(file.fileno(), size, access=mmap.ACCESS_READ)
-            except (OSError, ValueError, io.UnsupportedOperation):
-                self._map = None
-        if self._map is not None:
-            self.data = memoryview(self._map)
-
-    def release_before(self, pos: int) -> None:
-        """Let the mapped pages before ``pos`` go (they were read and decoded): the resident
-        memory stays near the decoded arrays, not the file; the pages come back from the page
-        cache if anything reads them again."""
-        if self._map is None or not hasattr(mmap, "MADV_DONTNEED"):
-            return
-        upto = pos - pos % mmap.PAGESIZE
-        if upto - self.released >= BLOCK:
-            self._map.madvise(mmap.MADV_DONTNEED, self.released, upto - self.released)
-            self.released = upto
 
     def get(self, pos: int, n: int) -> memoryview:
-        """Up to ``n`` bytes at ``pos`` (fewer at the end of the file)."""
+        """Up to ``n`` bytes at ``pos`` (fewer at the end of the file, or of a file that shrank
+        since it was opened)."""
         end = min(pos + n, self.size)
-        if self._map is not None:
-            return memoryview(self.data)[pos:end]
         if not (self.base <= pos and end <= self.base + len(self.data)):
             self._file.seek(pos)
             self.data = self._file.read(max(n, BLOCK))
@@ -190,6 +166,8 @@ class FileWalk:
                 else:
                     channel = parse_channel(c)
                     self.channels.setdefault(channel.id, channel)
+                    if len(self.channels) > MOST_CHANNELS:
+                        raise Crowded(f"it has more than {MOST_CHANNELS:,} channels")
             except Damage as exc:
                 self.warn(
                     "damage.record", "a {kind} at byte {at} is damaged ({problem}); skipped it",
@@ -209,14 +187,13 @@ class FileWalk:
         """The groups of the data section, or of the bytes ``part`` (start, stop) of it."""
         pos, end = (len(MAGIC), self.summary.data_end) if part is None else part
         data_end_seen = False
-        view.released = pos - pos % mmap.PAGESIZE
         while pos < end:
             head = view.get(pos, 9)
             if len(head) < 9:
                 self.lost_tail(pos, None)
                 return
             opcode, length = RECORD.unpack(head)
-            if length > end - pos - 9:
+            if opcode == 0 or length > end - pos - 9:  # opcode 0 is no record (zeros)
                 if opcode == CHUNK and not self.summary.footer and self.plausible(view, pos, end):
                     yield from self.cut_chunk(view, pos, end)
                     return
@@ -224,10 +201,15 @@ class FileWalk:
                 if resumed is None:
                     self.lost_tail(pos, opcode)
                     return
+                problem = (
+                    say("the record at byte {at} has opcode 0, which no record has", at=pos)
+                    if opcode == 0 else
+                    say("the record at byte {at} claims {length} bytes, more than the file "
+                        "holds", at=pos, length=length)
+                )  # fmt: skip
                 self.warn(
-                    "damage.skipped", "the record at byte {at} claims {length} bytes, more than "
-                    "the file holds; skipped bytes {at}-{resumed}{lost}", at=pos, length=length,
-                    resumed=resumed, lost=self.between(view, resumed),
+                    "damage.skipped", "{problem}; skipped bytes {at}-{resumed}{lost}",
+                    problem=problem, at=pos, resumed=resumed, lost=self.between(view, resumed),
                 )  # fmt: skip
                 pos = resumed
                 continue
@@ -235,7 +217,6 @@ class FileWalk:
                 pos = yield from self.top_level(view, pos, end, length)
             elif opcode == CHUNK:
                 pos = yield from self.chunk(view, pos, length, end)
-                view.release_before(pos)
             else:
                 if opcode in (SCHEMA, CHANNEL):
                     self.register(view.get(pos, 9 + length), [(opcode, 0, length)])

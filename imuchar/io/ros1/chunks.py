@@ -2,22 +2,20 @@
 
 from __future__ import annotations
 
-import bz2
 import struct
 from collections.abc import Collection
 from dataclasses import dataclass
 
-import lz4.frame
 import numpy as np
 import numpy.typing as npt
 from numpy.lib.stride_tricks import as_strided
 
-from imuchar.io.damage import Damage
+from imuchar.io.damage import MOST_CHANNELS, Crowded, Damage
+from imuchar.io.inflate import salvage
 from imuchar.io.ros1.records import (
     COMPRESSIONS,
     CONN,
     MSG,
-    SALVAGE_PIECE,
     U32,
     Chunk,
     Connection,
@@ -30,33 +28,38 @@ _Bytes = npt.NDArray[np.uint8]
 
 
 def decompress_chunk(chunk: Chunk) -> tuple[bytes, str | None]:
-    """The decompressed chunk (or its readable prefix) and what went wrong, if anything."""
+    buf, problem, _ = inflate_chunk(chunk)
+    return buf, problem
+
+
+def inflate_chunk(chunk: Chunk) -> tuple[bytes, str | None, int]:
+    """The decompressed chunk (or its readable prefix), what went wrong, if anything, and the
+    bytes it holds: what its data inflates to where that is known (counted past the prefix
+    where the size in its header is too small), else the size its header says.
+
+    Within the budget of :mod:`imuchar.io.inflate`: never more than the size its header
+    says, and that no more than its stored bytes can honestly hold.
+
+    Raises
+    ------
+    Damage
+        If the compression is unknown, or the header claims more than the budget.
+    """
     data, kind = chunk.data, chunk.compression
     if kind not in COMPRESSIONS:
         raise Damage(f"unknown compression {kind[:20]!r}")
-    out: bytes | None = data if kind == "none" else None
-    if out is None and chunk.problem is None:
-        try:
-            out = bz2.decompress(data) if kind == "bz2" else lz4.frame.decompress(data)
-        except (OSError, ValueError, RuntimeError, EOFError):
-            out = None
-    if out is None:
-        pieces: list[bytes] = []
-        stream = bz2.BZ2Decompressor() if kind == "bz2" else lz4.frame.LZ4FrameDecompressor()
-        try:
-            for i in range(0, len(data), SALVAGE_PIECE):
-                pieces.append(stream.decompress(data[i : i + SALVAGE_PIECE]))
-                if stream.eof:
-                    break
-        except (OSError, ValueError, RuntimeError, EOFError):
-            pass
-        out = b"".join(pieces)
-        return out, chunk.problem or f"its {kind} data does not decompress"
-    if chunk.problem:
-        return out, chunk.problem
+    # uncompressed: fewer bytes than its header says may be a cut (counted as lost)
+    out, total, stopped = data, max(len(data), chunk.size), None
+    if kind != "none":
+        out, stopped, total = salvage(kind, data, chunk.size)
+    if chunk.problem or (stopped is not None and total <= chunk.size):
+        # cut short, or its data does not decompress to its end: of what its header says
+        return out, chunk.problem or stopped, max(total, chunk.size)
+    if stopped is not None:
+        return out, stopped, total  # more than its header says: counted to its end
     if len(out) != chunk.size:
-        return out, f"it holds {len(out)} bytes where its header says {chunk.size}"
-    return out, None
+        return out, f"it holds {len(out)} bytes where its header says {chunk.size}", total
+    return out, None, total
 
 
 @dataclass(frozen=True)
@@ -158,6 +161,8 @@ def scan_chunk(buf: bytes, arr: _Bytes) -> tuple[Records, list[Connection], str 
             fields, op, start, end = parse_record(buf, p, n)
             if op == CONN:
                 connections.append(parse_connection(buf[p:start], fields, buf[start:end]))
+                if len(connections) > MOST_CHANNELS:
+                    raise Crowded(f"a chunk of it has more than {MOST_CHANNELS:,} connections")
             if op != MSG:
                 p = end
                 continue
@@ -275,7 +280,7 @@ class ChunkRead:
 
 def read_chunk(chunk: Chunk, ids: Collection[int]) -> ChunkRead:
     """Decompress a chunk and find the message records of connections ``ids`` in it."""
-    buf, problem = decompress_chunk(chunk)
+    buf, problem, total = inflate_chunk(chunk)
     arr = np.frombuffer(buf, np.uint8)
     if chunk.index is not None and problem is None:
         try:
@@ -285,4 +290,5 @@ def read_chunk(chunk: Chunk, ids: Collection[int]) -> ChunkRead:
     records, _, stopped, scanned = scan_chunk(buf, arr)
     records = records.take(np.isin(records.conn, list(ids)))
     problem = problem or stopped
-    return ChunkRead(records, arr, problem, max(chunk.size - scanned, 0) if problem else 0, scanned)
+    missing = total - scanned if problem else 0
+    return ChunkRead(records, arr, problem, max(missing, 0), scanned)

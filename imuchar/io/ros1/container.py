@@ -12,7 +12,7 @@ import numpy as np
 import numpy.typing as npt
 
 from imuchar.errors import LogError, LogFormatError
-from imuchar.io.damage import Damage, in_file
+from imuchar.io.damage import MOST_CHANNELS, Crowded, Damage, crowded, in_file
 from imuchar.io.files import require_file
 from imuchar.io.messages import (
     Container,
@@ -218,6 +218,8 @@ class Ros1BagContainer:
             try:
                 with self._open() as file:
                     self._cache = self._load(file)
+            except Crowded as exc:
+                raise crowded(self.path, exc) from None
             except OSError as exc:
                 raise LogError(
                     f"{self.path}: cannot read ({exc.strerror or exc}); check it"
@@ -312,6 +314,8 @@ class Ros1BagContainer:
                         continue
                     records, found, _, _ = scan_chunk(buf, np.frombuffer(buf, np.uint8))
                     conns.update((c.conn, c) for c in found if c.conn not in conns)
+                    if len(conns) > MOST_CHANNELS:
+                        raise Crowded(f"it has more than {MOST_CHANNELS:,} connections")
                     if decompress_all:
                         continue
                     by_conn = {
@@ -405,6 +409,8 @@ class Ros1BagContainer:
                 said = f"{expected - n} of its {expected}"
                 problem = got.problem or "its records disagree with the index"
                 self._lost(wanted, info.pos, problem, said, span)
+            elif got.problem:
+                self._whole(wanted, info.pos, got.problem, n)
             if n:
                 yield got.records, got.buffer, chunk.end
 
@@ -444,6 +450,8 @@ class Ros1BagContainer:
                 after = int(records.time_ns.max()) if len(records) else last
                 problem = got.problem or "its records disagree with its index data"
                 self._lost(wanted, item.pos, problem, said, self._span(summary, after))
+            elif got.problem:
+                self._whole(wanted, item.pos, got.problem, len(records))
             read, read_bytes = read + len(records), read_bytes + item.end - item.pos
             if len(records):
                 last = max(last or 0, int(records.time_ns.max()))
@@ -477,6 +485,14 @@ class Ros1BagContainer:
             notice("damage.chunk", "the chunk at byte {at} is damaged ({problem}): {lost} "
                    "messages of {topics} lost {span}", at=pos, problem=problem, lost=said,
                    topics=names, span=span)
+        )  # fmt: skip
+
+    def _whole(self, wanted: dict[int, str], pos: int, problem: str, n: int) -> None:
+        """Warn about a chunk that lies about itself but whose ``n`` messages were all read."""
+        self._warn(
+            notice("damage.chunk_read", "the chunk at byte {at} is damaged ({problem}); all its "
+                   "{count} messages of {topics} were read", at=pos, problem=problem, count=n,
+                   topics=", ".join(sorted(set(wanted.values()))))
         )  # fmt: skip
 
     def _skips(

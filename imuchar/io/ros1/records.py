@@ -14,7 +14,8 @@ from typing import BinaryIO, Literal
 import numpy as np
 import numpy.typing as npt
 
-from imuchar.io.damage import Damage
+from imuchar.io.damage import MOST_CHANNELS, Crowded, Damage
+from imuchar.io.inflate import budget
 
 __all__ = ["COMPRESSIONS", "MAGIC", "Compression"]
 
@@ -25,10 +26,11 @@ Compression = Literal["none", "bz2", "lz4"]
 COMPRESSIONS: tuple[Compression, ...] = ("none", "bz2", "lz4")
 
 MSG, BAG, _IDX, _CHUNK, _INFO, CONN = 2, 3, 4, 5, 6, 7
+#: The smallest message data record: lengths, and the op, conn and time fields of its header.
+SMALLEST_MESSAGE = 4 + (4 + 4) + (4 + 5 + 4) + (4 + 5 + 8) + 4
 _MAX_HEADER = 1 << 20  # record headers hold a few short fields; more means damage
 _CHUNK_MARK = b"\x04\x00\x00\x00op=\x05"  # the op field of a chunk record header
 _SEARCH_BLOCK = 1 << 20
-SALVAGE_PIECE = 1 << 16
 U32 = struct.Struct("<I")
 _IDX_DTYPE = np.dtype([("sec", "<u4"), ("nsec", "<u4"), ("offset", "<u4")])
 _INFO_DTYPE = np.dtype([("conn", "<u4"), ("count", "<u4")])
@@ -269,6 +271,8 @@ def walk_chunks(
                     rec.header, rec.fields, _read(file, rec.data_pos, rec.data_len)
                 )
                 connections.setdefault(conn.conn, conn)
+                if len(connections) > MOST_CHANNELS:
+                    raise Crowded(f"it has more than {MOST_CHANNELS:,} connections")
         except Damage as exc:
             found = _find_chunk(file, size, pos + 1)
             yield Skip(pos, size if found is None else found, str(exc))
@@ -316,7 +320,11 @@ def read_index(
         if rec.op == CONN:
             conn = parse_connection(rec.header, rec.fields, data)
             connections[conn.conn] = conn
+            if len(connections) > MOST_CHANNELS:
+                raise Crowded(f"its index has more than {MOST_CHANNELS:,} connections")
         elif rec.op == _INFO:
+            if len(infos) == chunk_count:
+                raise Damage(f"it holds more chunk infos than the {chunk_count} chunks counted")
             h, f = rec.header, rec.fields
             counts = np.frombuffer(data, _INFO_DTYPE) if len(data) % 8 == 0 else None
             if (
@@ -342,4 +350,14 @@ def read_index(
         )
     if any(c not in connections for info in infos for c in info.counts):
         raise Damage("a chunk info names a connection that the index lacks")
-    return connections, sorted(infos, key=lambda i: i.pos)
+    infos.sort(key=lambda i: i.pos)
+    for info, after in zip(infos, [*(i.pos for i in infos[1:]), index_pos], strict=True):
+        if after == info.pos:
+            raise Damage(f"two chunk infos point at the chunk at byte {info.pos}")
+        most = budget(after - info.pos) // SMALLEST_MESSAGE
+        if sum(info.counts.values()) > most:
+            raise Damage(
+                f"a chunk info counts {sum(info.counts.values()):,} messages in the chunk at "
+                f"byte {info.pos}, which can hold at most {most:,}"
+            )
+    return connections, infos
