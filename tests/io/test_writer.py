@@ -92,7 +92,7 @@ def test_output_failing_mid_write_leaves_no_file(
 
     monkeypatch.setattr(writer, "_write_csv", broken)
     monkeypatch.setattr(pq, "write_table", broken)
-    with pytest.raises(OutputError, match="(?i)no space left on device") as info:
+    with pytest.raises(OutputError, match=r"(?i)no space left on device") as info:
         write_log(make_log(), tmp_path / f"log{suffix}")
     assert str(tmp_path / f"log{suffix}") in message(info)
     assert list(tmp_path.iterdir()) == []
