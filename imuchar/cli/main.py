@@ -3,6 +3,7 @@ library inside its function, so that ``imuchar --help`` does not load numpy's fr
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
 import signal
@@ -176,4 +177,6 @@ def main() -> None:
         with contextlib.suppress(OSError, ValueError):
             sys.stdout.flush()
             sys.stderr.flush()
+        with contextlib.suppress(Exception):  # the exit-time clean-ups (weakref.finalize:
+            atexit._run_exitfuncs()  # a ROS 2 bag's scratch copies) still run
         os._exit(int(exc.code))
