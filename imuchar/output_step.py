@@ -27,7 +27,10 @@ def output_step(y: npt.NDArray[np.float64], points: int = 20_000) -> float | Non
         return None
     gaps = np.diff(values)
     step = float(gaps.min())
-    if not step > 0 or (values[-1] - values[0]) < 3 * step:
+    span = float(values[-1] - values[0])
+    # Every gap is at most 1e4 steps (below), so a larger span has no step; the bound keeps
+    # gaps / step finite where the step is subnormal (a damaged sample of 1e-320).
+    if not step > 0 or span < 3 * step or not span <= 1e4 * step * gaps.size:
         return None
     multiples = gaps / step
     whole = np.round(multiples)
