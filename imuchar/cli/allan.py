@@ -157,11 +157,16 @@ def parse_span(
     "neighbours before the analysis.",
 )
 @click.option(
-    "--json", "json_path", metavar="PATH", help="Write the curves and terms as JSON (SI)."
+    "--json",
+    "json_path",
+    metavar="PATH",
+    help="Write the curves and terms as JSON (SI); - for stdout.",
 )
-@click.option("--csv", "csv_path", metavar="PATH", help="Write the curves as CSV.")
+@click.option("--csv", "csv_path", metavar="PATH", help="Write the curves as CSV; - for stdout.")
 @click.option("--plot", "plot_path", metavar="PATH", help="Write the plot (.png, .svg or .pdf).")
-@click.option("--kalibr", "kalibr_path", metavar="PATH", help="Write a Kalibr imu.yaml.")
+@click.option(
+    "--kalibr", "kalibr_path", metavar="PATH", help="Write a Kalibr imu.yaml; - for stdout."
+)
 @click.option("--rostopic", default="/imu0", show_default=True, help="rostopic in imu.yaml.")
 @click.option(
     "--jobs",

@@ -184,8 +184,10 @@ def _build_spec(spec_path: str | None, preset: str | None, terms: dict[str, str 
     "--accel-floor-tau", "accel_floor_tau_s", type=DURATION, metavar="TIME", help="Same, accel."
 )
 @click.option("--include-bounds", is_flag=True, help="Propagate terms that are only upper bounds.")
-@click.option("--json", "json_path", metavar="PATH", help="Write imuchar.drift/1 JSON.")
-@click.option("--csv", "csv_path", metavar="PATH", help="Write the curves as CSV.")
+@click.option(
+    "--json", "json_path", metavar="PATH", help="Write imuchar.drift/1 JSON; - for stdout."
+)
+@click.option("--csv", "csv_path", metavar="PATH", help="Write the curves as CSV; - for stdout.")
 @click.option("--plot", "plot_path", metavar="PATH", help="Write the plot (.png, .svg or .pdf).")
 def drift(
     spec_path: str | None,

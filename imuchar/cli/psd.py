@@ -67,9 +67,14 @@ def echo_spectra(spectra: LogSpectra) -> None:
 @click.option("--no-allan", is_flag=True, help="Leave out the Allan fit's N (faster).")
 @click.option("--plot", "plot_path", metavar="PATH", help="Write the plot (.png, .svg or .pdf).")
 @click.option(
-    "--json", "json_path", metavar="PATH", help="Write the spectra and plateaus as JSON (SI)."
+    "--json",
+    "json_path",
+    metavar="PATH",
+    help="Write the spectra and plateaus as JSON (SI); - for stdout.",
 )
-@click.option("--csv", "csv_path", metavar="PATH", help="Write the spectra as CSV (SI).")
+@click.option(
+    "--csv", "csv_path", metavar="PATH", help="Write the spectra as CSV (SI); - for stdout."
+)
 def psd(
     log: str,
     segment_length: int | None,

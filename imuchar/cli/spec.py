@@ -89,7 +89,9 @@ def _figure_options(func: Any) -> Any:
     metavar="DURATION",
     help="Averaging time of a bias stability, for the bias random walk BS/sqrt(t): 100s, 2m.",
 )
-@click.option("--json", "json_path", metavar="PATH", help="Write the spec (imuchar.spec/1, SI).")
+@click.option(
+    "--json", "json_path", metavar="PATH", help="Write the spec (imuchar.spec/1, SI); - for stdout."
+)
 @click.option("--kalibr", "kalibr_path", metavar="PATH", help="Write a Kalibr imu.yaml.")
 @click.option("--rostopic", default="/imu0", show_default=True, help="rostopic in imu.yaml.")
 @reader_options
