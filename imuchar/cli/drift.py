@@ -21,17 +21,27 @@ if TYPE_CHECKING:
     from imuchar.spec.model import ImuSpec
 
 
-# option -> (sensor, term, kind of figure, reads a floor: B = floor / FLICKER_FLOOR)
-_TERM_OPTIONS: dict[str, tuple[str, str, bool]] = {
-    "arw": ("gyro", "N", False),
-    "gyro_bias": ("gyro", "bias", False),
-    "bias_instability": ("gyro", "B", True),
-    "rrw": ("gyro", "K", False),
-    "vrw": ("accel", "N", False),
-    "accel_bias": ("accel", "bias", False),
-    "accel_bias_instability": ("accel", "B", True),
-    "accel_rrw": ("accel", "K", False),
-}
+# option -> (sensor, term, reads a floor: B = floor / FLICKER_FLOOR, help), in --help's order
+_TERM_OPTIONS: dict[str, tuple[str, str, bool, str]] = {
+    "arw": ("gyro", "N", False, "Gyro white noise, e.g. '0.2 deg/sqrt(h)'."),
+    "gyro_bias": ("gyro", "bias", False, "Gyro bias, one sigma per axis, e.g. '10 deg/h'."),
+    "bias_instability": ("gyro", "B", True, "Gyro bias instability: the Allan floor (a "
+                         "datasheet's bias stability), e.g. '5 deg/h'."),
+    "rrw": ("gyro", "K", False, "Gyro rate random walk, e.g. '50 deg/h/sqrt(h)'."),
+    "vrw": ("accel", "N", False, "Accel white noise, e.g. '0.05 m/s/sqrt(h)'."),
+    "accel_bias": ("accel", "bias", False, "Accel bias, one sigma per axis, e.g. '5 mg'."),
+    "accel_bias_instability": ("accel", "B", True, "Accel bias instability (floor), e.g. "
+                               "'50 ug'."),
+    "accel_rrw": ("accel", "K", False, "Accel random walk, e.g. '4 ug/sqrt(s)'."),
+}  # fmt: skip
+
+
+def _term_options(func: Any) -> Any:
+    """The options of the terms, one per row of :data:`_TERM_OPTIONS`."""
+    for name, (sensor, term, _, said) in reversed(_TERM_OPTIONS.items()):
+        flag = "--" + name.replace("_", "-")
+        func = click.option(flag, metavar="Q", type=QuantityType(term, sensor), help=said)(func)
+    return func
 
 
 def bounds_warning(source: str, left_out: tuple[str, ...] | list[str]) -> str:
@@ -74,7 +84,7 @@ def _build_spec(spec_path: str | None, preset: str | None, terms: dict[str, str 
     for option, text in terms.items():
         if text is None:
             continue
-        sensor, term, floor = _TERM_OPTIONS[option]
+        sensor, term, floor, _ = _TERM_OPTIONS[option]
         try:
             value = parse_quantity(text, term, sensor)  # type: ignore[arg-type]
         except InputError as exc:
@@ -95,54 +105,7 @@ def _build_spec(spec_path: str | None, preset: str | None, terms: dict[str, str 
 @click.command()
 @click.option("--spec", "spec_path", metavar="FILE", help="JSON of imuchar allan or spec --json.")
 @click.option("--preset", metavar="NAME", help="A preset of imuchar spec (MTx, GG5300...).")
-@click.option(
-    "--arw",
-    metavar="Q",
-    type=QuantityType("N", "gyro"),
-    help="Gyro white noise, e.g. '0.2 deg/sqrt(h)'.",
-)
-@click.option(
-    "--gyro-bias",
-    metavar="Q",
-    type=QuantityType("bias", "gyro"),
-    help="Gyro bias, one sigma per axis, e.g. '10 deg/h'.",
-)
-@click.option(
-    "--bias-instability",
-    metavar="Q",
-    type=QuantityType("B", "gyro"),
-    help="Gyro bias instability: the Allan floor (a datasheet's bias stability), e.g. '5 deg/h'.",
-)
-@click.option(
-    "--rrw",
-    metavar="Q",
-    type=QuantityType("K", "gyro"),
-    help="Gyro rate random walk, e.g. '50 deg/h/sqrt(h)'.",
-)
-@click.option(
-    "--vrw",
-    metavar="Q",
-    type=QuantityType("N", "accel"),
-    help="Accel white noise, e.g. '0.05 m/s/sqrt(h)'.",
-)
-@click.option(
-    "--accel-bias",
-    metavar="Q",
-    type=QuantityType("bias", "accel"),
-    help="Accel bias, one sigma per axis, e.g. '5 mg'.",
-)
-@click.option(
-    "--accel-bias-instability",
-    metavar="Q",
-    type=QuantityType("B", "accel"),
-    help="Accel bias instability (floor), e.g. '50 ug'.",
-)
-@click.option(
-    "--accel-rrw",
-    metavar="Q",
-    type=QuantityType("K", "accel"),
-    help="Accel random walk, e.g. '4 ug/sqrt(s)'.",
-)
+@_term_options
 @click.option(
     "--tilt",
     metavar="ANGLE",
