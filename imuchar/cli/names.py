@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import click
 
-from imuchar.notices import Message, Option
+from imuchar.notices import Message, Option, render
 
 _FLAG = {
     "rate_hz": "--rate",
@@ -85,7 +85,7 @@ def flag_names(command: click.Command | None = None) -> FlagNames:
 
 def text(message: Message | str, command: click.Command | None = None) -> str:
     """``message`` as the CLI says it."""
-    return message if isinstance(message, str) else message.render(flag_names(command))
+    return render(message, flag_names(command))
 
 
 def warn(message: Message | str, prefix: str = "") -> None:
